@@ -1,0 +1,92 @@
+//! Composite-rigid-body mass matrix with rotor off-diagonal terms.
+
+use super::place_joints;
+use crate::model::JointKind;
+use crate::spatial::Vec3;
+use crate::{Data, Model, Real};
+
+/// The joint-space mass matrix `M(q)` into [`Data::mass_matrix`] (and
+/// returned), with the full rotor model.
+///
+/// Rigid part: the composite-rigid-body algorithm (Featherstone, RBDA
+/// §6.2): composite inertias `I^c_i = I_i + Σ children`, then column `j` is
+/// the force `I^c_j S_j` carried to every ancestor `l`, `M_lj = S_lᵀ f`.
+///
+/// Rotor part, from each spin group's kinetic energy
+/// `T_r = h1 qd_j (a · w_c) + ½ h2 qd_j²` (PHYSICS.md §2) with
+/// `w_c = Σ_{l ≤ c} s_l qd_l`: `M_jj += h2` and, for every revolute joint
+/// `l` at or inboard of the carrier, `M_jl = M_lj += h1 (a · z_l)` — the
+/// off-diagonal terms `μ_i J_i (z_r · a_i)` of Chen that the "`k² J` on the
+/// diagonal" rule leaves out.
+///
+/// Cost: O(N²) for the column sweep, O(N) per spin group.
+///
+/// # Examples
+/// ```
+/// use gearbot_core::{presets, Data};
+/// let model = presets::puma560::<f64>().unwrap();
+/// let mut data = Data::new();
+/// let m = gearbot_core::algorithm::crba(&model, &mut data, &[0.0; 6]);
+/// assert!((m[1][2] - m[2][1]).abs() < 1e-9); // symmetric
+/// ```
+#[doc(alias = "CRBA")]
+#[doc(alias = "mass_matrix")]
+pub fn crba<'d, T: Real, const N: usize>(
+    model: &Model<T, N>,
+    data: &'d mut Data<T, N>,
+    q: &[T; N],
+) -> &'d [[T; N]; N] {
+    place_joints(model, data, q);
+    for i in (0..N).rev() {
+        let mut c = model.bodies[i].inertia;
+        if i + 1 < N {
+            let child = data.composite[i + 1];
+            c += child.transformed(&crate::spatial::Transform {
+                rot: data.rot[i + 1],
+                pos: data.pos[i + 1],
+            });
+        }
+        data.composite[i] = c;
+    }
+    let z = Vec3::unit_z();
+    for j in 0..N {
+        let c = &data.composite[j];
+        let (mut f, mut n) = match model.bodies[j].kind {
+            JointKind::Revolute => (z.cross(c.h), c.i_o.mul_vec(z)),
+            JointKind::Prismatic => (z.scale(c.mass), c.h.cross(z)),
+        };
+        data.mass_matrix[j][j] = motion_component(model.bodies[j].kind, f, n);
+        for l in (0..j).rev() {
+            let r = &data.rot[l + 1];
+            f = r.mul_vec(f);
+            n = r.mul_vec(n) + data.pos[l + 1].cross(f);
+            let m = motion_component(model.bodies[l].kind, f, n);
+            data.mass_matrix[l][j] = m;
+            data.mass_matrix[j][l] = m;
+        }
+    }
+    for j in 0..N {
+        for s in model.spins(j) {
+            data.mass_matrix[j][j] += s.h2;
+            let Some(c) = s.carrier else { continue };
+            let mut a = s.axis;
+            for l in (0..=c).rev() {
+                if model.bodies[l].kind == JointKind::Revolute {
+                    let v = s.h1 * a.z;
+                    data.mass_matrix[j][l] += v;
+                    data.mass_matrix[l][j] += v;
+                }
+                a = data.rot[l].mul_vec(a);
+            }
+        }
+    }
+    &data.mass_matrix
+}
+
+#[inline]
+fn motion_component<T: Real>(kind: JointKind, f: Vec3<T>, n: Vec3<T>) -> T {
+    match kind {
+        JointKind::Revolute => n.z,
+        JointKind::Prismatic => f.z,
+    }
+}

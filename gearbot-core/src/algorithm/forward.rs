@@ -1,0 +1,166 @@
+//! Forward dynamics.
+
+use super::rnea::{add_friction, rnea};
+use crate::friction::CoulombModel;
+use crate::{Data, Model, Real};
+use core::fmt;
+
+/// Numerical trouble in an algorithm that can fail.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
+pub enum DynamicsError {
+    /// An input (q, qd, tau) is NaN or infinite.
+    NonFiniteInput {
+        /// First joint with a non-finite input.
+        joint: usize,
+    },
+    /// The mass matrix lost positive definiteness at this pivot.
+    SingularMassMatrix {
+        /// Joint of the failing pivot.
+        joint: usize,
+    },
+}
+
+impl fmt::Display for DynamicsError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            DynamicsError::NonFiniteInput { joint } => {
+                write!(f, "joint {joint}: non-finite state or force")
+            }
+            DynamicsError::SingularMassMatrix { joint } => {
+                write!(f, "joint {joint}: mass matrix not positive definite")
+            }
+        }
+    }
+}
+
+impl core::error::Error for DynamicsError {}
+
+/// Forward dynamics: solves `M(q) qdd = tau − b(q, qd) − τ_f(qd)` for the
+/// joint accelerations, into [`Data::qdd`] (and returned).
+///
+/// `M` from [`crba`](super::crba) with the full rotor terms, `b` from
+/// [`nonlinear_effects`](super::nonlinear_effects), friction per `coulomb`
+/// (use [`CoulombModel::Smooth`] for simulation). Load-dependent friction
+/// depends on the reaction forces, which depend on `qdd`; it is evaluated at
+/// the reactions of the `qdd = 0` pass and refined once at the solved `qdd`.
+/// The solve is an in-place Cholesky factorization: no allocation.
+///
+/// # Errors
+/// [`DynamicsError::NonFiniteInput`] for a NaN/∞ input,
+/// [`DynamicsError::SingularMassMatrix`] if `M` is not positive definite.
+///
+/// # Examples
+/// ```
+/// use gearbot_core::{presets, Data, CoulombModel};
+/// use gearbot_core::algorithm::{forward_dynamics, rnea};
+/// let model = presets::planar_2r::<f64>(4).unwrap();
+/// let mut data = Data::new();
+/// let (q, qd) = ([0.3, -0.2], [0.1, 0.4]);
+/// let tau = *rnea(&model, &mut data, &q, &qd, &[1.0, -2.0]);
+/// let qdd = forward_dynamics(&model, &mut data, &q, &qd, &tau, CoulombModel::Off).unwrap();
+/// assert!((qdd[0] - 1.0).abs() < 1e-9 && (qdd[1] + 2.0).abs() < 1e-9);
+/// ```
+#[doc(alias = "ABA")]
+#[doc(alias = "FD")]
+pub fn forward_dynamics<'d, T: Real, const N: usize>(
+    model: &Model<T, N>,
+    data: &'d mut Data<T, N>,
+    q: &[T; N],
+    qd: &[T; N],
+    tau: &[T; N],
+    coulomb: CoulombModel<T>,
+) -> Result<&'d [T; N], DynamicsError> {
+    if let Some(joint) =
+        (0..N).find(|&i| !(q[i].is_finite() && qd[i].is_finite() && tau[i].is_finite()))
+    {
+        return Err(DynamicsError::NonFiniteInput { joint });
+    }
+    super::crba(model, data, q);
+    data.factor = data.mass_matrix;
+    cholesky_in_place(&mut data.factor)
+        .map_err(|joint| DynamicsError::SingularMassMatrix { joint })?;
+    let passes = if model.has_load_friction && coulomb != CoulombModel::Off {
+        2
+    } else {
+        1
+    };
+    let mut qdd = [T::ZERO; N];
+    for _ in 0..passes {
+        rnea(model, data, q, qd, &qdd);
+        add_friction(model, data, qd, coulomb);
+        // The pass at `qdd` returned M qdd + b + τ_f; remove M qdd to keep b + τ_f.
+        let m_qdd = mul_lower_cholesky_product(&data.factor, &qdd);
+        for i in 0..N {
+            data.rhs[i] = tau[i] - (data.tau[i] - m_qdd[i]);
+        }
+        qdd = data.rhs;
+        cholesky_solve(&data.factor, &mut qdd);
+    }
+    data.qdd = qdd;
+    Ok(&data.qdd)
+}
+
+/// `L Lᵀ x` from the factor stored in the lower triangle.
+fn mul_lower_cholesky_product<T: Real, const N: usize>(l: &[[T; N]; N], x: &[T; N]) -> [T; N] {
+    let mut y = [T::ZERO; N];
+    for i in 0..N {
+        for k in i..N {
+            y[i] += l[k][i] * x[k];
+        }
+    }
+    let mut out = [T::ZERO; N];
+    for i in 0..N {
+        for k in 0..=i {
+            out[i] += l[i][k] * y[k];
+        }
+    }
+    out
+}
+
+/// Cholesky factorization `M = L Lᵀ` in place (lower triangle); on failure
+/// returns the index of the vanishing pivot. A pivot counts as vanished when
+/// it falls below `0.01 √ε · M_jj` (1.5e-10 for f64, 3.5e-6 for f32): the
+/// matrix is singular at working precision.
+pub(crate) fn cholesky_in_place<T: Real, const N: usize>(m: &mut [[T; N]; N]) -> Result<(), usize> {
+    let rel = T::EPSILON.sqrt().max(T::from_f64(1e-12)) * T::from_f64(1e-2);
+    for j in 0..N {
+        let mut d = m[j][j];
+        for k in 0..j {
+            d -= m[j][k] * m[j][k];
+        }
+        if !(d > rel * m[j][j].abs()) || !d.is_finite() {
+            return Err(j);
+        }
+        let d = d.sqrt();
+        m[j][j] = d;
+        let inv = T::ONE / d;
+        for i in j + 1..N {
+            let mut s = m[i][j];
+            for k in 0..j {
+                s -= m[i][k] * m[j][k];
+            }
+            m[i][j] = s * inv;
+        }
+    }
+    Ok(())
+}
+
+/// Solves `L Lᵀ x = b` in place.
+pub(crate) fn cholesky_solve<T: Real, const N: usize>(l: &[[T; N]; N], x: &mut [T; N]) {
+    for i in 0..N {
+        let mut s = x[i];
+        for k in 0..i {
+            s -= l[i][k] * x[k];
+        }
+        x[i] = s / l[i][i];
+    }
+    for i in (0..N).rev() {
+        let mut s = x[i];
+        for k in i + 1..N {
+            s -= l[k][i] * x[k];
+        }
+        x[i] = s / l[i][i];
+    }
+}

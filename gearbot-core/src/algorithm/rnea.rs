@@ -1,0 +1,213 @@
+//! Recursive Newton–Euler inverse dynamics with rotor terms.
+
+use super::place_joints;
+use crate::friction::{joint_friction, CoulombModel};
+use crate::model::JointKind;
+use crate::spatial::Vec3;
+use crate::{Data, Model, Real};
+
+/// Inverse dynamics without friction: the joint forces
+/// `tau = M(q) qdd + C(q, qd) qd + g(q)` of the rigid chain *and* every
+/// rotor's spin terms.
+///
+/// Forward pass (joint frame `i`, `z` the joint axis; Craig §6.5):
+/// `w_i = Rᵀ w_p + qd_i z`, `dw_i = Rᵀ dw_p + qdd_i z + (Rᵀ w_p) × qd_i z`,
+/// `dv_i = Rᵀ(dv_p + dw_p × p_i + w_p × (w_p × p_i))` with `dv_0 = −g`
+/// (prismatic joints add `2 w_i × qd_i z + qdd_i z` instead).
+/// Each body's force and moment about its origin:
+/// `F = m dv + dw × h + w × (w × h)`, `N = I_o dw + w × I_o w + h × dv`.
+/// Rotor terms (PHYSICS.md §2, Chen): every spin group adds
+/// `h1 (qdd_j a + qd_j w_c × a)` to its carrier's moment and
+/// `h1 (dw_c · a) + h2 qdd_j` to its joint's force. The backward pass sums
+/// forces towards the base; `tau_i` is the z component of the moment
+/// (revolute) or force (prismatic). The joint reactions are left in
+/// [`Data::joint_force`] / [`Data::joint_moment`].
+///
+/// Cost: O(N); no allocation, no branches on data. Non-finite input gives a
+/// non-finite result, never a panic.
+///
+/// # Examples
+/// ```
+/// use gearbot_core::{presets, Data};
+/// let model = presets::planar_2r::<f64>(3).unwrap();
+/// let mut data = Data::new();
+/// let tau = gearbot_core::algorithm::rnea(&model, &mut data, &[0.0, 0.0], &[0.0; 2], &[0.0; 2]);
+/// // Stretched out horizontally, joint 1 holds both links against gravity.
+/// assert!(tau[0] > tau[1] && tau[1] > 0.0);
+/// ```
+#[doc(alias = "ID")]
+#[doc(alias = "RNEA")]
+pub fn rnea<'d, T: Real, const N: usize>(
+    model: &Model<T, N>,
+    data: &'d mut Data<T, N>,
+    q: &[T; N],
+    qd: &[T; N],
+    qdd: &[T; N],
+) -> &'d [T; N] {
+    rnea_with_gravity(model, data, q, qd, qdd, -model.gravity);
+    &data.tau
+}
+
+pub(crate) fn rnea_with_gravity<T: Real, const N: usize>(
+    model: &Model<T, N>,
+    data: &mut Data<T, N>,
+    q: &[T; N],
+    qd: &[T; N],
+    qdd: &[T; N],
+    base_acc: Vec3<T>,
+) {
+    place_joints(model, data, q);
+    let z = Vec3::unit_z();
+    let mut w_p = Vec3::zero();
+    let mut dw_p = Vec3::zero();
+    let mut dv_p = base_acc;
+    for i in 0..N {
+        let r = &data.rot[i];
+        let p = data.pos[i];
+        let w_r = r.tr_mul_vec(w_p);
+        let mut dw = r.tr_mul_vec(dw_p);
+        let mut dv = r.tr_mul_vec(dv_p + dw_p.cross(p) + w_p.cross(w_p.cross(p)));
+        let w = match model.bodies[i].kind {
+            JointKind::Revolute => {
+                dw += z.scale(qdd[i]) + w_r.cross_z().scale(qd[i]);
+                w_r + z.scale(qd[i])
+            }
+            JointKind::Prismatic => {
+                dv += w_r.cross_z().scale(T::TWO * qd[i]) + z.scale(qdd[i]);
+                w_r
+            }
+        };
+        data.w[i] = w;
+        data.dw[i] = dw;
+        data.dv[i] = dv;
+        data.spin_moment[i] = Vec3::zero();
+        w_p = w;
+        dw_p = dw;
+        dv_p = dv;
+    }
+
+    // Rotor terms: moments on carriers, axial reactions on driving joints.
+    for j in 0..N {
+        let mut tau_spin = T::ZERO;
+        for s in model.spins(j) {
+            match s.carrier {
+                Some(c) => {
+                    let (w_c, dw_c) = (data.w[c], data.dw[c]);
+                    data.spin_moment[c] +=
+                        (s.axis.scale(qdd[j]) + w_c.cross(s.axis).scale(qd[j])).scale(s.h1);
+                    tau_spin += s.h1 * dw_c.dot(s.axis) + s.h2 * qdd[j];
+                }
+                None => tau_spin += s.h2 * qdd[j],
+            }
+        }
+        data.tau[j] = tau_spin;
+    }
+
+    let mut f_c = Vec3::zero();
+    let mut n_c = Vec3::zero();
+    for i in (0..N).rev() {
+        let inertia = &model.bodies[i].inertia;
+        let (w, dw, dv) = (data.w[i], data.dw[i], data.dv[i]);
+        let mut f = dv.scale(inertia.mass) + dw.cross(inertia.h) + w.cross(w.cross(inertia.h));
+        let mut n = inertia.i_o.mul_vec(dw)
+            + w.cross(inertia.i_o.mul_vec(w))
+            + inertia.h.cross(dv)
+            + data.spin_moment[i];
+        if i + 1 < N {
+            let r = &data.rot[i + 1];
+            let f_child = r.mul_vec(f_c);
+            f += f_child;
+            n += r.mul_vec(n_c) + data.pos[i + 1].cross(f_child);
+        }
+        data.joint_force[i] = f;
+        data.joint_moment[i] = n;
+        data.tau[i] += match model.bodies[i].kind {
+            JointKind::Revolute => n.z,
+            JointKind::Prismatic => f.z,
+        };
+        f_c = f;
+        n_c = n;
+    }
+}
+
+/// Inverse dynamics with friction: [`rnea`] plus, per joint, viscous,
+/// Coulomb (`coulomb` chooses the exact sign or a smooth form) and the
+/// load-dependent dry friction driven by the joint reaction force just
+/// computed (PHYSICS.md §4).
+///
+/// # Examples
+/// ```
+/// use gearbot_core::{presets, Data, CoulombModel};
+/// let model = presets::puma560::<f64>().unwrap();
+/// let mut data = Data::new();
+/// let q = [0.0; 6];
+/// let qd = [0.5; 6];
+/// let without = gearbot_core::algorithm::rnea(&model, &mut data, &q, &qd, &[0.0; 6])[0];
+/// let with = gearbot_core::algorithm::inverse_dynamics(&model, &mut data, &q, &qd, &[0.0; 6], CoulombModel::Exact)[0];
+/// assert!(with > without); // friction opposes the motion
+/// ```
+pub fn inverse_dynamics<'d, T: Real, const N: usize>(
+    model: &Model<T, N>,
+    data: &'d mut Data<T, N>,
+    q: &[T; N],
+    qd: &[T; N],
+    qdd: &[T; N],
+    coulomb: CoulombModel<T>,
+) -> &'d [T; N] {
+    rnea(model, data, q, qd, qdd);
+    add_friction(model, data, qd, coulomb);
+    &data.tau
+}
+
+pub(crate) fn add_friction<T: Real, const N: usize>(
+    model: &Model<T, N>,
+    data: &mut Data<T, N>,
+    qd: &[T; N],
+    coulomb: CoulombModel<T>,
+) {
+    for i in 0..N {
+        let f = data.joint_force[i];
+        let revolute = model.bodies[i].kind == JointKind::Revolute;
+        data.tau[i] += joint_friction(&model.friction[i], revolute, qd[i], (f.x, f.y), coulomb);
+    }
+}
+
+/// Gravity torques `g(q)`: [`rnea`] at rest (rotor terms vanish).
+pub fn gravity_torques<'d, T: Real, const N: usize>(
+    model: &Model<T, N>,
+    data: &'d mut Data<T, N>,
+    q: &[T; N],
+) -> &'d [T; N] {
+    rnea(model, data, q, &[T::ZERO; N], &[T::ZERO; N])
+}
+
+/// Nonlinear effects `b = C(q, qd) qd + g(q)` (Coriolis, centrifugal,
+/// rotor gyroscopic and gravity terms, no friction): [`rnea`] with `qdd = 0`.
+#[doc(alias = "nle")]
+pub fn nonlinear_effects<'d, T: Real, const N: usize>(
+    model: &Model<T, N>,
+    data: &'d mut Data<T, N>,
+    q: &[T; N],
+    qd: &[T; N],
+) -> &'d [T; N] {
+    rnea(model, data, q, qd, &[T::ZERO; N])
+}
+
+/// Motor torque each actuator must produce for joint forces `tau` at joint
+/// speeds `qd`: `tau / (k η)` while the motor drives the load
+/// (`tau · qd ≥ 0`), `tau η / k` while the load back-drives it (PHYSICS.md
+/// §3, power balance), with `k` the gear ratio and `η` the efficiency.
+pub fn motor_torques<T: Real, const N: usize>(
+    model: &Model<T, N>,
+    tau: &[T; N],
+    qd: &[T; N],
+) -> [T; N] {
+    core::array::from_fn(|j| {
+        let (k, eta) = (model.gear_ratio[j], model.efficiency[j]);
+        if tau[j] * qd[j] >= T::ZERO {
+            tau[j] / (k * eta)
+        } else {
+            tau[j] * eta / k
+        }
+    })
+}
