@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# The whole test suite: formatting, lints, docs, host tests (release, so the
+# closed-loop simulations are quick) and the Cortex-M4F build and emulator run.
+# This is the README's test command; .ci/run calls it. Installs what it needs.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+step() { printf '\n==> %s\n' "$*"; }
+
+step "cargo fmt --check"
+cargo fmt --all -- --check
+
+step "cargo clippy (all targets, -D warnings)"
+cargo clippy --workspace --all-targets -- -D warnings
+cargo clippy -p gearbot-core -p gearbot-fw --features gearbot-fw/defmt,gearbot-core/micromath -- -D warnings
+
+step "cargo doc (-D warnings)"
+RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps
+
+step "gearbot-core builds as no_std with no default features"
+cargo build -p gearbot-core --no-default-features
+
+step "host tests (release)"
+cargo test --workspace --release
+
+if [ -x scripts/target.sh ]; then
+    step "Cortex-M4F: toolchain, library builds, no-panic/no-f64 checks, QEMU run"
+    scripts/target.sh all
+fi
+
+printf '\nall checks passed\n'
