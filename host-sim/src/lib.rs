@@ -1,0 +1,10 @@
+#![doc = include_str!("../README.md")]
+#![forbid(unsafe_code)]
+#![deny(missing_docs)]
+
+pub mod error;
+pub mod presets;
+pub mod robot_file;
+pub mod write;
+
+pub use error::FileError;

@@ -1,0 +1,989 @@
+//! Robot files: a human-writable TOML description of a serial arm, and its
+//! conversion to and from gearbot-core's [`RobotSpec`]. The format is
+//! documented in `host-sim/ROBOT_FORMAT.md`.
+//!
+//! Indices are 0-based, as in gearbot-core's messages: `joints[0]` is the
+//! first joint, and link `i` is the body joint `i` moves.
+
+use crate::error::FileError;
+use gearbot_core::actuator::{FixedMember, GearBody, Gearbox, PlanetaryStage, RigidPart};
+use gearbot_core::friction::LoadFriction;
+use gearbot_core::model::{
+    Geometry, JointKind, JointSpec, Limits, MassProperties, Payload, Range, RobotSpec,
+};
+use gearbot_core::{Actuator, Carrier, Friction, Model, ModelError, Part, RotorElement};
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
+use std::path::Path;
+use toml::Spanned;
+
+/// The most joints a robot file may have (the run-time → const-generic
+/// dispatch covers `1..=MAX_JOINTS`).
+pub const MAX_JOINTS: usize = 8;
+
+/// A whole robot file.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct RobotFile {
+    /// Free-form name.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    /// Free-form description.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub description: Option<String>,
+    /// Gravity in the base frame, m/s² (default `[0, 0, -9.81]`).
+    #[serde(default = "default_gravity")]
+    pub gravity: [f64; 3],
+    /// A payload on the last link.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub payload: Option<PayloadFile>,
+    /// Joints, base first; each carries the link it moves and its drive.
+    pub joints: Vec<Spanned<JointFile>>,
+}
+
+fn default_gravity() -> [f64; 3] {
+    [0.0, 0.0, -9.81]
+}
+
+/// Joint type.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum KindFile {
+    /// Rotation, `q` in rad.
+    Revolute,
+    /// Translation, `q` in m.
+    Prismatic,
+}
+
+/// One joint with its link and actuator.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct JointFile {
+    /// Optional name, used in messages.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    /// `"revolute"` or `"prismatic"`.
+    pub kind: KindFile,
+    /// Placement: exactly one of `dh`, `modified_dh`, `origin`.
+    pub geometry: GeometryFile,
+    /// Limits (all optional).
+    #[serde(default, skip_serializing_if = "LimitsFile::is_empty")]
+    pub limits: LimitsFile,
+    /// Friction (all zero by default).
+    #[serde(default, skip_serializing_if = "FrictionFile::is_empty")]
+    pub friction: FrictionFile,
+    /// The link this joint moves.
+    pub link: LinkFile,
+    /// The drive (a direct drive without rotors if absent).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub actuator: Option<ActuatorFile>,
+}
+
+/// Joint geometry (PHYSICS.md §1).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum GeometryFile {
+    /// Standard DH `Rz(theta + q) Tz(d) Tx(a) Rx(alpha)`; m and rad.
+    Dh(DhFile),
+    /// Modified (Craig) DH `Rx(alpha) Tx(a) Rz(theta + q) Tz(d)`.
+    ModifiedDh(DhFile),
+    /// URDF-style origin and axis.
+    Origin(OriginFile),
+}
+
+/// DH parameters; each defaults to 0.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq, Default)]
+#[serde(deny_unknown_fields)]
+pub struct DhFile {
+    /// Link length, m.
+    #[serde(default)]
+    pub a: f64,
+    /// Link twist, rad.
+    #[serde(default)]
+    pub alpha: f64,
+    /// Link offset, m.
+    #[serde(default)]
+    pub d: f64,
+    /// Joint angle offset, rad.
+    #[serde(default)]
+    pub theta: f64,
+}
+
+/// URDF-style placement.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct OriginFile {
+    /// Child frame origin in the parent frame, m (default 0).
+    #[serde(default)]
+    pub xyz: [f64; 3],
+    /// Roll, pitch, yaw, rad (default 0).
+    #[serde(default)]
+    pub rpy: [f64; 3],
+    /// Unit joint axis in the child frame.
+    pub axis: [f64; 3],
+}
+
+/// Joint limits; absent means unlimited.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq, Default)]
+#[serde(deny_unknown_fields)]
+pub struct LimitsFile {
+    /// `[min, max]`, rad or m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub position: Option<[f64; 2]>,
+    /// `|qd|` bound, rad/s or m/s.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub velocity: Option<f64>,
+    /// `|tau|` bound, N·m or N.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub torque: Option<f64>,
+}
+
+impl LimitsFile {
+    fn is_empty(&self) -> bool {
+        *self == Self::default()
+    }
+}
+
+/// Joint-side friction (PHYSICS.md §4).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq, Default)]
+#[serde(deny_unknown_fields)]
+pub struct FrictionFile {
+    /// Viscous coefficient, N·m·s/rad (N·s/m).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub viscous: f64,
+    /// Symmetric Coulomb friction, N·m (N); or give the two below.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub coulomb: Option<f64>,
+    /// Coulomb friction while `qd > 0`, N·m (N).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub coulomb_positive: Option<f64>,
+    /// Coulomb friction magnitude while `qd < 0`, N·m (N).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub coulomb_negative: Option<f64>,
+    /// Load-dependent dry friction.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub load: Option<LoadFrictionFile>,
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0 && x.is_sign_positive()
+}
+
+impl FrictionFile {
+    fn is_empty(&self) -> bool {
+        *self == Self::default() && self.viscous.is_sign_positive()
+    }
+}
+
+/// `c (d/2) |k × F|` (revolute) or `c |k × F|` (prismatic).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct LoadFrictionFile {
+    /// Friction coefficient (dimensionless).
+    pub coefficient: f64,
+    /// Shaft diameter, m.
+    #[serde(default)]
+    pub shaft_diameter: f64,
+}
+
+/// A link's mass properties, in its link frame.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct LinkFile {
+    /// Mass, kg.
+    pub mass: f64,
+    /// Centre of mass, m (default 0).
+    #[serde(default)]
+    pub com: [f64; 3],
+    /// `[Ixx, Iyy, Izz]` about the centre of mass, kg·m².
+    pub inertia: [f64; 3],
+    /// `[Ixy, Ixz, Iyz]`, kg·m² (default 0).
+    #[serde(default, skip_serializing_if = "is_zero3")]
+    pub products: [f64; 3],
+}
+
+fn is_zero3(x: &[f64; 3]) -> bool {
+    x.iter().all(is_zero)
+}
+
+/// The payload sphere.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PayloadFile {
+    /// Mass, kg.
+    pub mass: f64,
+    /// Radius, m (default 0: a point mass).
+    #[serde(default)]
+    pub radius: f64,
+    /// Centre in the last link's frame, m.
+    #[serde(default)]
+    pub position: [f64; 3],
+}
+
+/// The body a drive element is mounted on: `"base"`, `"inboard"`,
+/// `"outboard"` or `"link N"` (0-based).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct CarrierFile(pub Carrier);
+
+impl Serialize for CarrierFile {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self.0 {
+            Carrier::Base => s.serialize_str("base"),
+            Carrier::Inboard => s.serialize_str("inboard"),
+            Carrier::Outboard => s.serialize_str("outboard"),
+            Carrier::Link(i) => s.serialize_str(&format!("link {i}")),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for CarrierFile {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let s = String::deserialize(d)?;
+        let t = s.trim();
+        let c = match t {
+            "base" => Carrier::Base,
+            "inboard" => Carrier::Inboard,
+            "outboard" => Carrier::Outboard,
+            _ => match t.strip_prefix("link").map(|n| n.trim().parse::<usize>()) {
+                Some(Ok(i)) => Carrier::Link(i),
+                _ => {
+                    return Err(serde::de::Error::custom(format!(
+                        "invalid carrier `{s}`, expected \"base\", \"inboard\", \"outboard\" or \"link N\" (N 0-based)"
+                    )))
+                }
+            },
+        };
+        Ok(CarrierFile(c))
+    }
+}
+
+/// A spinning drive element (PHYSICS.md §2).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct RotorFile {
+    /// The body it is mounted on.
+    pub carrier: CarrierFile,
+    /// Spin rate relative to the carrier per unit joint rate (signed).
+    pub ratio: f64,
+    /// Unit spin axis in the carrier frame.
+    pub axis: [f64; 3],
+    /// Axial inertia, kg·m².
+    pub axial_inertia: f64,
+    /// Transverse inertia (default: equal to the axial one), kg·m².
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub transverse_inertia: Option<f64>,
+    /// Mass of one copy, kg (default 0: already in the carrier's link).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub mass: f64,
+    /// Centre in the carrier frame, m.
+    #[serde(default, skip_serializing_if = "is_zero3")]
+    pub position: [f64; 3],
+    /// Identical copies (default 1).
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub count: u8,
+}
+
+fn one() -> u8 {
+    1
+}
+fn is_one(x: &u8) -> bool {
+    *x == 1
+}
+
+/// A non-spinning drive part, welded to its carrier.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PartFile {
+    /// The body it is welded to.
+    pub carrier: CarrierFile,
+    /// Mass, kg.
+    #[serde(default)]
+    pub mass: f64,
+    /// Centre in the carrier frame, m.
+    #[serde(default)]
+    pub position: [f64; 3],
+    /// Symmetry axis in the carrier frame (unit).
+    pub axis: [f64; 3],
+    /// Inertia about `axis`, kg·m².
+    #[serde(default)]
+    pub axial_inertia: f64,
+    /// Inertia across `axis`, kg·m².
+    #[serde(default)]
+    pub transverse_inertia: f64,
+}
+
+/// A joint's drive: explicit elements, or a planetary gearbox (plus any
+/// extra explicit elements, e.g. a motor housing).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq, Default)]
+#[serde(deny_unknown_fields)]
+pub struct ActuatorFile {
+    /// Motor turns per joint unit (signed). Required without `gearbox`;
+    /// derived from the teeth with one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gear_ratio: Option<f64>,
+    /// Gear-train efficiency in (0, 1] (default 1).
+    #[serde(default = "one_f", skip_serializing_if = "is_one_f")]
+    pub efficiency: f64,
+    /// Planetary gearbox from teeth counts.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gearbox: Option<GearboxFile>,
+    /// Spinning elements.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub rotors: Vec<RotorFile>,
+    /// Rigid parts.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub parts: Vec<PartFile>,
+}
+
+fn one_f() -> f64 {
+    1.0
+}
+fn is_one_f(x: &f64) -> bool {
+    *x == 1.0
+}
+
+/// A gear body's mass properties (each default 0).
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Default)]
+#[serde(deny_unknown_fields)]
+pub struct GearBodyFile {
+    /// Mass, kg.
+    #[serde(default)]
+    pub mass: f64,
+    /// About its own axis, kg·m².
+    #[serde(default)]
+    pub axial_inertia: f64,
+    /// Across its axis, kg·m².
+    #[serde(default)]
+    pub transverse_inertia: f64,
+}
+
+impl GearBodyFile {
+    fn is_zero(&self) -> bool {
+        [self.mass, self.axial_inertia, self.transverse_inertia]
+            .iter()
+            .all(is_zero)
+    }
+}
+
+impl From<GearBodyFile> for GearBody<f64> {
+    fn from(g: GearBodyFile) -> Self {
+        GearBody {
+            mass: g.mass,
+            axial_inertia: g.axial_inertia,
+            transverse_inertia: g.transverse_inertia,
+        }
+    }
+}
+
+/// Which stage member the housing holds.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum FixedFile {
+    /// Carrier fixed: sun in, ring out.
+    Carrier,
+    /// Ring fixed: sun in, carrier out.
+    Ring,
+    /// Sun fixed: ring in, carrier out.
+    Sun,
+}
+
+/// One planetary stage.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct StageFile {
+    /// Sun teeth.
+    pub sun_teeth: u16,
+    /// Planet teeth.
+    pub planet_teeth: u16,
+    /// Ring teeth (default `sun + 2 planet`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ring_teeth: Option<u16>,
+    /// Number of planets.
+    pub planets: u8,
+    /// Member held by the housing.
+    pub fixed: FixedFile,
+    /// Orbit radius of the planets, m.
+    #[serde(default)]
+    pub orbit_radius: f64,
+    /// Sun gear.
+    #[serde(default)]
+    pub sun: GearBodyFile,
+    /// One planet.
+    #[serde(default)]
+    pub planet: GearBodyFile,
+    /// Ring gear.
+    #[serde(default, skip_serializing_if = "GearBodyFile::is_zero")]
+    pub ring: GearBodyFile,
+    /// Planet carrier.
+    #[serde(default, skip_serializing_if = "GearBodyFile::is_zero")]
+    pub carrier: GearBodyFile,
+}
+
+/// A motor and planetary stages.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct GearboxFile {
+    /// Motor rotor.
+    #[serde(default, skip_serializing_if = "GearBodyFile::is_zero")]
+    pub motor: GearBodyFile,
+    /// Gearbox axis in the inboard link frame (default z).
+    #[serde(default = "z_axis")]
+    pub inboard_axis: [f64; 3],
+    /// Gearbox centre in the inboard link frame, m.
+    #[serde(default)]
+    pub inboard_position: [f64; 3],
+    /// Gearbox axis in the outboard link frame (default z).
+    #[serde(default = "z_axis")]
+    pub outboard_axis: [f64; 3],
+    /// Gearbox centre in the outboard link frame, m.
+    #[serde(default)]
+    pub outboard_position: [f64; 3],
+    /// Stages, motor side first.
+    pub stages: Vec<Spanned<StageFile>>,
+}
+
+fn z_axis() -> [f64; 3] {
+    [0.0, 0.0, 1.0]
+}
+
+/// A robot with a run-time joint count: one variant per supported `N`.
+#[derive(Clone, Debug, PartialEq)]
+#[allow(missing_docs)]
+pub enum AnySpec {
+    J1(RobotSpec<f64, 1>),
+    J2(RobotSpec<f64, 2>),
+    J3(RobotSpec<f64, 3>),
+    J4(RobotSpec<f64, 4>),
+    J5(RobotSpec<f64, 5>),
+    J6(RobotSpec<f64, 6>),
+    J7(RobotSpec<f64, 7>),
+    J8(RobotSpec<f64, 8>),
+}
+
+/// Runs `$body` with `$spec` bound to the `RobotSpec<f64, N>` inside an
+/// [`AnySpec`]: the body is compiled once per `N`.
+#[macro_export]
+macro_rules! with_spec {
+    ($any:expr, $spec:ident => $body:expr) => {
+        match $any {
+            $crate::robot_file::AnySpec::J1($spec) => $body,
+            $crate::robot_file::AnySpec::J2($spec) => $body,
+            $crate::robot_file::AnySpec::J3($spec) => $body,
+            $crate::robot_file::AnySpec::J4($spec) => $body,
+            $crate::robot_file::AnySpec::J5($spec) => $body,
+            $crate::robot_file::AnySpec::J6($spec) => $body,
+            $crate::robot_file::AnySpec::J7($spec) => $body,
+            $crate::robot_file::AnySpec::J8($spec) => $body,
+        }
+    };
+}
+
+impl AnySpec {
+    /// Number of joints.
+    pub fn joints(&self) -> usize {
+        with_spec!(self, s => s.joints.len())
+    }
+}
+
+macro_rules! any_from {
+    ($($n:literal => $v:ident),*) => {
+        $(impl From<RobotSpec<f64, $n>> for AnySpec {
+            fn from(s: RobotSpec<f64, $n>) -> Self { AnySpec::$v(s) }
+        })*
+    };
+}
+any_from!(1 => J1, 2 => J2, 3 => J3, 4 => J4, 5 => J5, 6 => J6, 7 => J7, 8 => J8);
+
+/// Where a parsed robot file came from, for messages.
+#[derive(Clone, Debug)]
+pub struct Source<'a> {
+    /// Path (or a pseudo-path such as `<preset puma560>`).
+    pub path: &'a Path,
+    /// The text it was parsed from (for line numbers); empty if none.
+    pub text: &'a str,
+}
+
+impl RobotFile {
+    /// Parses a robot file from text.
+    ///
+    /// # Errors
+    /// A [`FileError`] with the line, column and message of a syntax, type or
+    /// unknown-field error.
+    pub fn parse(path: &Path, text: &str) -> Result<Self, FileError> {
+        toml::from_str(text).map_err(|e| FileError::from_toml(path, text, &e))
+    }
+
+    /// Reads and parses a robot file.
+    ///
+    /// # Errors
+    /// Unreadable file or any [`RobotFile::parse`] error.
+    pub fn read(path: &Path) -> Result<(Self, String), FileError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| FileError::whole(path, format!("cannot read: {e}")))?;
+        Ok((Self::parse(path, &text)?, text))
+    }
+
+    /// Writes it as TOML text.
+    pub fn to_toml(&self) -> String {
+        // Serializing plain data with finite or non-finite floats cannot fail.
+        toml::to_string(self).unwrap_or_else(|e| format!("# serialization failed: {e}\n"))
+    }
+
+    /// Converts to a [`RobotSpec`] with the file's joint count, validated by
+    /// building a gearbot-core [`Model`].
+    ///
+    /// # Errors
+    /// Structural errors (no joints, more than [`MAX_JOINTS`], conflicting
+    /// fields) and [`ModelError`]s, located at the joint's table in `src`.
+    pub fn to_spec(&self, src: &Source<'_>) -> Result<AnySpec, FileError> {
+        let n = self.joints.len();
+        macro_rules! go {
+            ($($n:literal),*) => {
+                match n {
+                    $($n => self.to_spec_n::<$n>(src).map(AnySpec::from),)*
+                    0 => Err(FileError::whole(src.path, "a robot needs at least one `[[joints]]` table")),
+                    _ => Err(FileError::at(src.path, src.text, Some(self.joints[MAX_JOINTS].span()),
+                        format!("{n} joints: at most {MAX_JOINTS} are supported"))),
+                }
+            };
+        }
+        go!(1, 2, 3, 4, 5, 6, 7, 8)
+    }
+
+    /// Converts to a [`RobotSpec`] with exactly `N` joints and validates it.
+    ///
+    /// # Errors
+    /// As [`RobotFile::to_spec`], plus a joint-count mismatch.
+    pub fn to_spec_n<const N: usize>(
+        &self,
+        src: &Source<'_>,
+    ) -> Result<RobotSpec<f64, N>, FileError> {
+        if self.joints.len() != N {
+            return Err(FileError::whole(
+                src.path,
+                format!("expected {N} joints, the file has {}", self.joints.len()),
+            ));
+        }
+        let mut joints = Vec::with_capacity(N);
+        let mut links = Vec::with_capacity(N);
+        let mut actuators = Vec::with_capacity(N);
+        for (j, sj) in self.joints.iter().enumerate() {
+            let at = |msg: String| FileError::at(src.path, src.text, Some(sj.span()), msg);
+            let jf = sj.get_ref();
+            let who = joint_label(j, jf);
+            joints.push(jf.joint_spec().map_err(|m| at(format!("{who}: {m}")))?);
+            let l = &jf.link;
+            let [ixy, ixz, iyz] = l.products;
+            links.push(MassProperties {
+                mass: l.mass,
+                com: l.com,
+                inertia: [
+                    [l.inertia[0], ixy, ixz],
+                    [ixy, l.inertia[1], iyz],
+                    [ixz, iyz, l.inertia[2]],
+                ],
+            });
+            let act = match &jf.actuator {
+                None => Actuator::direct(),
+                Some(a) => a.actuator(j).map_err(|e| match e {
+                    ActError::Msg(m) => at(format!("{who}: actuator: {m}")),
+                    ActError::Model(me, stage) => {
+                        let span = stage
+                            .and_then(|s| a.gearbox.as_ref()?.stages.get(s).map(Spanned::span))
+                            .unwrap_or(sj.span());
+                        FileError::at(src.path, src.text, Some(span), format!("{who}: {me}"))
+                    }
+                })?,
+            };
+            actuators.push(act);
+        }
+        let spec = RobotSpec {
+            joints: to_array(joints),
+            links: to_array(links),
+            actuators: to_array(actuators),
+            gravity: self.gravity,
+            payload: self.payload.as_ref().map(|p| Payload {
+                mass: p.mass,
+                radius: p.radius,
+                position: p.position,
+            }),
+        };
+        Model::new(&spec).map_err(|e| self.model_error(src, e))?;
+        Ok(spec)
+    }
+
+    /// Places a [`ModelError`] at the joint table it is about.
+    pub fn model_error(&self, src: &Source<'_>, e: ModelError) -> FileError {
+        let joint = match error_part(&e) {
+            Some(Part::Joint(j) | Part::Link(j) | Part::Actuator(j)) => Some(j),
+            Some(Part::Rotor { joint, .. } | Part::Stage { joint, .. }) => Some(joint),
+            _ => match e {
+                ModelError::SingularMassMatrix { joint } => Some(joint),
+                _ => None,
+            },
+        };
+        let (span, label) = match joint.and_then(|j| self.joints.get(j).map(|s| (j, s))) {
+            Some((j, s)) => (
+                Some(s.span()),
+                format!(" ({})", joint_label(j, s.get_ref())),
+            ),
+            None => (None, String::new()),
+        };
+        let mut msg = format!("{e}{label}");
+        if let Some(Part::Rotor { element, .. }) = error_part(&e) {
+            if element >= gearbot_core::actuator::MAX_ROTOR_ELEMENTS {
+                msg.push_str(&format!(
+                    " [element {} is rigid part {} of the actuator]",
+                    element,
+                    element - gearbot_core::actuator::MAX_ROTOR_ELEMENTS
+                ));
+            }
+        }
+        FileError::at(src.path, src.text, span, msg)
+    }
+
+    /// The file form of a spec: every actuator written out as explicit rotor
+    /// elements and rigid parts (reading it back gives the identical spec).
+    pub fn from_spec<const N: usize>(spec: &RobotSpec<f64, N>) -> Self {
+        let joints = (0..N)
+            .map(|j| {
+                let js = &spec.joints[j];
+                let l = &spec.links[j];
+                let i = l.inertia;
+                let act = &spec.actuators[j];
+                let actuator = if *act == Actuator::direct() {
+                    None
+                } else {
+                    Some(ActuatorFile {
+                        gear_ratio: Some(act.gear_ratio),
+                        efficiency: act.efficiency,
+                        gearbox: None,
+                        rotors: act.rotors.iter().map(RotorFile::from_core).collect(),
+                        parts: act.parts.iter().map(PartFile::from_core).collect(),
+                    })
+                };
+                let f = &js.friction;
+                let (coulomb, cp, cn) = if f.coulomb_positive == f.coulomb_negative {
+                    (
+                        (!is_zero(&f.coulomb_positive)).then_some(f.coulomb_positive),
+                        None,
+                        None,
+                    )
+                } else {
+                    (None, Some(f.coulomb_positive), Some(f.coulomb_negative))
+                };
+                Spanned::new(
+                    0..0,
+                    JointFile {
+                        name: None,
+                        kind: match js.kind {
+                            JointKind::Revolute => KindFile::Revolute,
+                            JointKind::Prismatic => KindFile::Prismatic,
+                        },
+                        geometry: GeometryFile::from_core(&js.geometry),
+                        limits: LimitsFile {
+                            position: js.limits.position.map(|r| [r.min, r.max]),
+                            velocity: js.limits.velocity,
+                            torque: js.limits.torque,
+                        },
+                        friction: FrictionFile {
+                            viscous: f.viscous,
+                            coulomb,
+                            coulomb_positive: cp,
+                            coulomb_negative: cn,
+                            load: f.load.map(|l| LoadFrictionFile {
+                                coefficient: l.coefficient,
+                                shaft_diameter: l.shaft_diameter,
+                            }),
+                        },
+                        link: LinkFile {
+                            mass: l.mass,
+                            com: l.com,
+                            inertia: [i[0][0], i[1][1], i[2][2]],
+                            products: [i[0][1], i[0][2], i[1][2]],
+                        },
+                        actuator,
+                    },
+                )
+            })
+            .collect();
+        RobotFile {
+            name: None,
+            description: None,
+            gravity: spec.gravity,
+            payload: spec.payload.map(|p| PayloadFile {
+                mass: p.mass,
+                radius: p.radius,
+                position: p.position,
+            }),
+            joints,
+        }
+    }
+}
+
+fn to_array<T, const N: usize>(v: Vec<T>) -> [T; N] {
+    match v.try_into() {
+        Ok(a) => a,
+        // Callers push exactly N items.
+        Err(_) => unreachable!("length checked by the caller"),
+    }
+}
+
+fn joint_label(j: usize, jf: &JointFile) -> String {
+    match &jf.name {
+        Some(n) => format!("joints[{j}] \"{n}\""),
+        None => format!("joints[{j}]"),
+    }
+}
+
+/// The part a model error is about, if it names one.
+pub fn error_part(e: &ModelError) -> Option<Part> {
+    use ModelError as E;
+    match *e {
+        E::NonFinite(p)
+        | E::NonPositiveMass(p)
+        | E::InertiaNotSymmetric(p)
+        | E::InertiaNotPositiveDefinite(p)
+        | E::InertiaTriangleInequality(p)
+        | E::RotorInertiaNonPhysical(p)
+        | E::AxisNotUnit(p)
+        | E::ZeroGearRatio(p)
+        | E::InvalidEfficiency(p)
+        | E::ZeroTeeth(p)
+        | E::InconsistentTeeth(p)
+        | E::ZeroPlanets(p)
+        | E::CarrierOutOfRange(p)
+        | E::CapacityExceeded(p)
+        | E::InvalidLimits(p) => Some(p),
+        E::InvalidPayloadRadius => Some(Part::Payload),
+        _ => None,
+    }
+}
+
+impl JointFile {
+    fn joint_spec(&self) -> Result<JointSpec<f64>, String> {
+        let f = &self.friction;
+        let (cp, cn) = match (f.coulomb, f.coulomb_positive, f.coulomb_negative) {
+            (Some(_), Some(_), _) | (Some(_), _, Some(_)) => {
+                return Err(
+                    "friction: give either `coulomb` or `coulomb_positive`/`coulomb_negative`, not both"
+                        .into(),
+                )
+            }
+            (Some(c), None, None) => (c, c),
+            (None, p, n) => (p.unwrap_or(0.0), n.unwrap_or(0.0)),
+        };
+        Ok(JointSpec {
+            kind: match self.kind {
+                KindFile::Revolute => JointKind::Revolute,
+                KindFile::Prismatic => JointKind::Prismatic,
+            },
+            geometry: match &self.geometry {
+                GeometryFile::Dh(g) => Geometry::Dh {
+                    a: g.a,
+                    alpha: g.alpha,
+                    d: g.d,
+                    theta: g.theta,
+                },
+                GeometryFile::ModifiedDh(g) => Geometry::ModifiedDh {
+                    a: g.a,
+                    alpha: g.alpha,
+                    d: g.d,
+                    theta: g.theta,
+                },
+                GeometryFile::Origin(o) => Geometry::Origin {
+                    xyz: o.xyz,
+                    rpy: o.rpy,
+                    axis: o.axis,
+                },
+            },
+            limits: Limits {
+                position: self.limits.position.map(|[min, max]| Range { min, max }),
+                velocity: self.limits.velocity,
+                torque: self.limits.torque,
+            },
+            friction: Friction {
+                viscous: f.viscous,
+                coulomb_positive: cp,
+                coulomb_negative: cn,
+                load: f.load.as_ref().map(|l| LoadFriction {
+                    coefficient: l.coefficient,
+                    shaft_diameter: l.shaft_diameter,
+                }),
+            },
+        })
+    }
+}
+
+impl GeometryFile {
+    fn from_core(g: &Geometry<f64>) -> Self {
+        match *g {
+            Geometry::Dh { a, alpha, d, theta } => GeometryFile::Dh(DhFile { a, alpha, d, theta }),
+            Geometry::ModifiedDh { a, alpha, d, theta } => {
+                GeometryFile::ModifiedDh(DhFile { a, alpha, d, theta })
+            }
+            Geometry::Origin { xyz, rpy, axis } => {
+                GeometryFile::Origin(OriginFile { xyz, rpy, axis })
+            }
+        }
+    }
+}
+
+enum ActError {
+    Msg(String),
+    Model(ModelError, Option<usize>),
+}
+
+impl ActuatorFile {
+    fn actuator(&self, joint: usize) -> Result<Actuator<f64>, ActError> {
+        let mut act = match &self.gearbox {
+            Some(g) => {
+                if self.gear_ratio.is_some() {
+                    return Err(ActError::Msg(
+                        "`gear_ratio` is derived from the gearbox's teeth; remove it".into(),
+                    ));
+                }
+                if g.stages.is_empty() {
+                    return Err(ActError::Msg(
+                        "a gearbox needs at least one `[[...gearbox.stages]]` table".into(),
+                    ));
+                }
+                let mut stages = heapless::Vec::new();
+                for s in &g.stages {
+                    let s = s.get_ref();
+                    let stage = PlanetaryStage {
+                        sun_teeth: s.sun_teeth,
+                        planet_teeth: s.planet_teeth,
+                        ring_teeth: s.ring_teeth.unwrap_or_else(|| {
+                            s.sun_teeth.saturating_add(s.planet_teeth.saturating_mul(2))
+                        }),
+                        planets: s.planets,
+                        fixed: match s.fixed {
+                            FixedFile::Carrier => FixedMember::Carrier,
+                            FixedFile::Ring => FixedMember::Ring,
+                            FixedFile::Sun => FixedMember::Sun,
+                        },
+                        orbit_radius: s.orbit_radius,
+                        sun: s.sun.into(),
+                        planet: s.planet.into(),
+                        ring: s.ring.into(),
+                        carrier: s.carrier.into(),
+                    };
+                    if stages.push(stage).is_err() {
+                        return Err(ActError::Msg(format!(
+                            "at most {} gearbox stages are supported",
+                            stages.capacity()
+                        )));
+                    }
+                }
+                let gb = Gearbox {
+                    motor: g.motor.into(),
+                    stages,
+                    inboard_axis: g.inboard_axis,
+                    inboard_position: g.inboard_position,
+                    outboard_axis: g.outboard_axis,
+                    outboard_position: g.outboard_position,
+                    efficiency: self.efficiency,
+                };
+                gb.actuator(joint).map_err(|e| {
+                    let stage = match error_part(&e) {
+                        Some(Part::Stage { stage, .. }) => Some(stage),
+                        _ => None,
+                    };
+                    ActError::Model(e, stage)
+                })?
+            }
+            None => {
+                let Some(ratio) = self.gear_ratio else {
+                    return Err(ActError::Msg(
+                        "missing field `gear_ratio` (motor turns per joint unit; 1 for a direct drive), or give a `gearbox`".into(),
+                    ));
+                };
+                let mut a = Actuator::direct();
+                a.gear_ratio = ratio;
+                a.efficiency = self.efficiency;
+                a
+            }
+        };
+        for (i, r) in self.rotors.iter().enumerate() {
+            let e = RotorElement {
+                carrier: r.carrier.0,
+                ratio: r.ratio,
+                axis: r.axis,
+                axial_inertia: r.axial_inertia,
+                transverse_inertia: r.transverse_inertia.unwrap_or(r.axial_inertia),
+                mass: r.mass,
+                position: r.position,
+                count: r.count,
+            };
+            act.push_rotor(e).map_err(|_| {
+                ActError::Msg(format!(
+                    "rotors[{i}]: at most {} rotor elements per actuator (gearbox elements included)",
+                    gearbot_core::actuator::MAX_ROTOR_ELEMENTS
+                ))
+            })?;
+        }
+        for (i, p) in self.parts.iter().enumerate() {
+            let e = RigidPart {
+                carrier: p.carrier.0,
+                mass: p.mass,
+                position: p.position,
+                axis: p.axis,
+                axial_inertia: p.axial_inertia,
+                transverse_inertia: p.transverse_inertia,
+            };
+            act.parts.push(e).map_err(|_| {
+                ActError::Msg(format!(
+                    "parts[{i}]: at most {} rigid parts per actuator (gearbox parts included)",
+                    gearbot_core::actuator::MAX_RIGID_PARTS
+                ))
+            })?;
+        }
+        Ok(act)
+    }
+}
+
+impl RotorFile {
+    fn from_core(r: &RotorElement<f64>) -> Self {
+        RotorFile {
+            carrier: CarrierFile(r.carrier),
+            ratio: r.ratio,
+            axis: r.axis,
+            axial_inertia: r.axial_inertia,
+            transverse_inertia: (r.transverse_inertia != r.axial_inertia)
+                .then_some(r.transverse_inertia),
+            mass: r.mass,
+            position: r.position,
+            count: r.count,
+        }
+    }
+}
+
+impl PartFile {
+    fn from_core(p: &RigidPart<f64>) -> Self {
+        PartFile {
+            carrier: CarrierFile(p.carrier),
+            mass: p.mass,
+            position: p.position,
+            axis: p.axis,
+            axial_inertia: p.axial_inertia,
+            transverse_inertia: p.transverse_inertia,
+        }
+    }
+}
+
+/// Parses and converts a robot file in one go.
+///
+/// # Errors
+/// Any [`FileError`] of [`RobotFile::parse`] or [`RobotFile::to_spec`].
+pub fn load_robot(path: &Path) -> Result<AnySpec, FileError> {
+    let (file, text) = RobotFile::read(path)?;
+    file.to_spec(&Source { path, text: &text })
+}
+
+/// Parses and converts robot-file text.
+///
+/// # Errors
+/// As [`load_robot`].
+pub fn parse_robot(path: &Path, text: &str) -> Result<AnySpec, FileError> {
+    RobotFile::parse(path, text)?.to_spec(&Source { path, text })
+}
