@@ -1,0 +1,43 @@
+//! Link-time proof that the control path cannot panic: `panic-never` is the
+//! panic handler, so any panicking branch that survives optimisation turns
+//! into an undefined symbol and the link fails. Never run: the inputs come
+//! from an opaque pointer, so the optimiser must keep every path.
+#![no_std]
+#![no_main]
+
+use core::ptr::{addr_of, read_volatile};
+use cortex_m_rt::entry;
+use gearbot_core::{Data, Model};
+use panic_never as _;
+use qemu_demo::cp;
+
+/// Everything the control path takes, behind one opaque pointer.
+pub struct Inputs {
+    arm: Model<f32, 2>,
+    puma: Model<f32, 6>,
+    d2: Data<f32, 2>,
+    d6: Data<f32, 6>,
+    s2: [[f32; 2]; 3],
+    s6: [[f32; 6]; 3],
+}
+
+#[no_mangle]
+static mut INPUTS: *mut Inputs = core::ptr::null_mut();
+
+#[entry]
+fn main() -> ! {
+    // SAFETY: never executed (the check only links this image); the
+    // volatile read hides the pointer's value from the optimiser.
+    let x = unsafe { &mut *read_volatile(addr_of!(INPUTS)) };
+    let (s2, s6) = (x.s2, x.s6);
+    loop {
+        core::hint::black_box(cp::gb_cp_rnea_2r(&x.arm, &mut x.d2, &s2[0], &s2[1], &s2[2]));
+        core::hint::black_box(cp::gb_cp_id_2r(&x.arm, &mut x.d2, &s2[0], &s2[1], &s2[2]));
+        core::hint::black_box(cp::gb_cp_crba_2r(&x.arm, &mut x.d2, &s2[0]));
+        let _ = core::hint::black_box(cp::gb_cp_fd_2r(&x.arm, &mut x.d2, &s2[0], &s2[1], &s2[2]));
+        core::hint::black_box(cp::gb_cp_rnea_6r(&x.puma, &mut x.d6, &s6[0], &s6[1], &s6[2]));
+        core::hint::black_box(cp::gb_cp_id_6r(&x.puma, &mut x.d6, &s6[0], &s6[1], &s6[2]));
+        core::hint::black_box(cp::gb_cp_crba_6r(&x.puma, &mut x.d6, &s6[0]));
+        let _ = core::hint::black_box(cp::gb_cp_fd_6r(&x.puma, &mut x.d6, &s6[0], &s6[1], &s6[2]));
+    }
+}

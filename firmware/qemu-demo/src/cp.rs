@@ -1,0 +1,67 @@
+//! The control path, as concrete (non-generic) functions with stable
+//! symbol names `gb_cp_*`. `scripts/target.sh check` starts its call-graph
+//! walk at these symbols: nothing reachable from them may call a soft-float
+//! double routine (`__aeabi_d*`) or the allocator, and the `nopanic-check`
+//! binary links them with `panic-never`.
+
+use gearbot_core::algorithm::{crba, forward_dynamics, inverse_dynamics, rnea, DynamicsError};
+use gearbot_core::{CoulombModel, Data, Model};
+
+/// Friction law used on the control path: smooth Coulomb (tanh).
+pub const COULOMB: CoulombModel<f32> = CoulombModel::Smooth {
+    velocity_scale: 0.01,
+};
+
+macro_rules! cp_fns {
+    ($n:literal, $rnea:ident, $id:ident, $crba:ident, $fd:ident) => {
+        /// `rnea` (rigid chain + rotor terms, no friction), one instance.
+        #[no_mangle]
+        #[inline(never)]
+        pub fn $rnea(
+            model: &Model<f32, $n>,
+            data: &mut Data<f32, $n>,
+            q: &[f32; $n],
+            qd: &[f32; $n],
+            qdd: &[f32; $n],
+        ) -> [f32; $n] {
+            *rnea(model, data, q, qd, qdd)
+        }
+        /// `inverse_dynamics` with full rotor terms and [`COULOMB`] friction.
+        #[no_mangle]
+        #[inline(never)]
+        pub fn $id(
+            model: &Model<f32, $n>,
+            data: &mut Data<f32, $n>,
+            q: &[f32; $n],
+            qd: &[f32; $n],
+            qdd: &[f32; $n],
+        ) -> [f32; $n] {
+            *inverse_dynamics(model, data, q, qd, qdd, COULOMB)
+        }
+        /// `crba` mass matrix with rotor terms.
+        #[no_mangle]
+        #[inline(never)]
+        pub fn $crba(
+            model: &Model<f32, $n>,
+            data: &mut Data<f32, $n>,
+            q: &[f32; $n],
+        ) -> [[f32; $n]; $n] {
+            *crba(model, data, q)
+        }
+        /// `forward_dynamics` with [`COULOMB`] friction.
+        #[no_mangle]
+        #[inline(never)]
+        pub fn $fd(
+            model: &Model<f32, $n>,
+            data: &mut Data<f32, $n>,
+            q: &[f32; $n],
+            qd: &[f32; $n],
+            tau: &[f32; $n],
+        ) -> Result<[f32; $n], DynamicsError> {
+            forward_dynamics(model, data, q, qd, tau, COULOMB).copied()
+        }
+    };
+}
+
+cp_fns!(2, gb_cp_rnea_2r, gb_cp_id_2r, gb_cp_crba_2r, gb_cp_fd_2r);
+cp_fns!(6, gb_cp_rnea_6r, gb_cp_id_6r, gb_cp_crba_6r, gb_cp_fd_6r);
