@@ -1,0 +1,137 @@
+"""Writes BENCHMARKS.md from the files scripts/bench.sh collected.
+
+Usage: python3 bench/report.py target/bench-report > BENCHMARKS.md
+"""
+import json
+import os
+import platform
+import subprocess
+import sys
+from pathlib import Path
+
+out = Path(sys.argv[1])
+root = Path("target/criterion")
+
+
+def sh(cmd):
+    try:
+        return subprocess.run(cmd, shell=True, capture_output=True, text=True).stdout.strip()
+    except OSError:
+        return "?"
+
+
+def criterion_medians():
+    med = {}
+    for bench in root.glob("**/new/benchmark.json"):
+        meta = json.loads(bench.read_text())
+        est = json.loads((bench.parent / "estimates.json").read_text())
+        med[meta["full_id"]] = est["median"]["point_estimate"]
+    return med
+
+
+def pinocchio(path):
+    for line in (out / path).read_text().splitlines():
+        if line.startswith("median_ns"):
+            f = line.split()[1:]
+            return {f[i]: float(f[i + 1]) for i in range(0, len(f), 2)}
+    raise SystemExit(f"no timing line in {path}")
+
+
+def tau_line(path):
+    for line in (out / path).read_text().splitlines():
+        if line.startswith("rnea_tau"):
+            return [float(x) for x in line.split()[1:]]
+    raise SystemExit(f"no rnea_tau line in {path}")
+
+
+med = criterion_medians()
+p1, p2 = pinocchio("pinocchio-1.txt"), pinocchio("pinocchio-2.txt")
+pin_mean = {k: (p1[k] + p2[k]) / 2 for k in p1}
+tp, tg = tau_line("pinocchio-1.txt"), tau_line("gearbot-armature.txt")
+tau_err = max(abs(a - b) for a, b in zip(tp, tg)) / max(abs(a) for a in tp)
+
+cpu = sh("grep -m1 'model name' /proc/cpuinfo | cut -d: -f2").strip() or platform.processor()
+rustc = sh("rustc --version")
+gxx = sh("g++ --version | head -n1")
+pinver = sh(f"{Path('target/bench-venv/bin/python')} -c 'import pinocchio; print(pinocchio.__version__)'")
+
+w = print
+w("# Benchmarks")
+w()
+w("Regenerate everything on this page with `scripts/bench.sh` (it installs")
+w("Pinocchio into `target/bench-venv` and builds the C++ harness). Wall times")
+w("are medians measured in one run on a shared machine; read the ratios, not")
+w("the absolute numbers. Cortex-M figures are executed-instruction counts on")
+w("QEMU's Cortex-M4F (`-icount shift=0`, SysTick ticks × 40), repeatable where")
+w("time is not; QEMU is not cycle-accurate, so they are not cycles.")
+w()
+w(f"- machine: {cpu}, {os.cpu_count()} cores, {platform.system()} {platform.machine()}")
+w(f"- {rustc}; {gxx}; Pinocchio {pinver}")
+w()
+w("## Host: gearbot vs Pinocchio on the PUMA 560")
+w()
+w("Pinocchio's model is the diagonal-only approximation (motor inertia as the")
+w("`armature` `Jm G²`, no friction), gearbot computes the full rotor model")
+w("(Chen's gyroscopic and off-diagonal terms, motors on links 2 and 3) plus")
+w("friction — more work per call. Same model otherwise: gearbot with every")
+w(f"rotor moved to the base reproduces Pinocchio's RNEA torques to a relative")
+w(f"{tau_err:.1e} (`cargo run --release -p gearbot-bench --example armature_tau`).")
+w()
+w("| Pinocchio (f64) | run 1, ns | run 2, ns |")
+w("|---|---:|---:|")
+for k in ("rnea", "crba", "aba"):
+    w(f"| {k.upper()} | {p1[k]:.0f} | {p2[k]:.0f} |")
+w()
+pairs = [
+    ("inverse_dynamics", "rnea", "inverse dynamics (full rotor terms + friction) / RNEA"),
+    ("mass_matrix", "crba", "mass matrix / CRBA"),
+    ("forward_dynamics", "aba", "forward dynamics / ABA"),
+    ("nonlinear_effects", "rnea", "nonlinear effects / RNEA"),
+]
+w("| gearbot PUMA 560 | f32, ns | f32 ÷ Pinocchio | f64, ns | f64 ÷ Pinocchio |")
+w("|---|---:|---:|---:|---:|")
+for alg, ref, label in pairs:
+    a32 = med.get(f"puma560/f32/{alg}")
+    a64 = med.get(f"puma560/f64/{alg}")
+    if a32 is None or a64 is None:
+        continue
+    w(f"| {label} | {a32:.0f} | {a32 / pin_mean[ref]:.2f} | {a64:.0f} | {a64 / pin_mean[ref]:.2f} |")
+w()
+target = med.get("puma560/f32/inverse_dynamics", float("nan")) / pin_mean["rnea"]
+w(f"Target: PUMA f32 inverse dynamics ≤ 0.3 × Pinocchio's RNEA — measured {target:.2f} ×,"
+  f" {'met' if target <= 0.3 else 'not met'}.")
+w()
+w("## Host: every algorithm, per robot (`cargo bench -p gearbot-bench`)")
+w()
+w("| robot | type | inverse dynamics | mass matrix | nonlinear effects | forward dynamics |")
+w("|---|---|---:|---:|---:|---:|")
+for robot in ("planar_2r", "puma560", "arm7"):
+    for ty in ("f32", "f64"):
+        cells = [med.get(f"{robot}/{ty}/{a}") for a in ("inverse_dynamics", "mass_matrix", "nonlinear_effects", "forward_dynamics")]
+        if all(c is not None for c in cells):
+            w(f"| {robot} | {ty} | " + " | ".join(f"{c:.0f} ns" for c in cells) + " |")
+extra = sorted(k for k in med if k.startswith("control_step"))
+if extra:
+    w()
+    w("| control step | median |")
+    w("|---|---:|")
+    for k in extra:
+        w(f"| {k} | {med[k]:.0f} ns |")
+w()
+w("## Host: cost against chain length (inverse dynamics, synthetic chain)")
+w()
+w("| N | f32, ns | f32 ns per joint | f64, ns | f64 ns per joint |")
+w("|---:|---:|---:|---:|---:|")
+for n in (2, 4, 6, 8, 12):
+    a = med.get(f"chain_inverse_dynamics/f32/{n}")
+    b = med.get(f"chain_inverse_dynamics/f64/{n}")
+    if a is not None and b is not None:
+        w(f"| {n} | {a:.0f} | {a / n:.1f} | {b:.0f} | {b / n:.1f} |")
+w()
+w("Linear cost shows as a roughly constant time per joint.")
+icount = out / "icount.txt"
+if icount.exists():
+    w()
+    w("## Cortex-M4F (QEMU mps2-an386, `scripts/target.sh icount`)")
+    w()
+    w(icount.read_text().rstrip())

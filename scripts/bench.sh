@@ -1,0 +1,51 @@
+#!/usr/bin/env bash
+# Regenerates BENCHMARKS.md: host criterion benches side by side with
+# Pinocchio (same run), and the Cortex-M4F instruction counts from QEMU.
+# Installs what it needs: Pinocchio 4.x from PyPI (`pin`, with `cmeel-eigen`)
+# into target/bench-venv, and builds our C++ harness header-only with -O3.
+#
+#   scripts/bench.sh            # everything, writes BENCHMARKS.md
+#   scripts/bench.sh --host     # host only (no Cortex-M section refresh)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+host_only=0
+[ "${1:-}" = "--host" ] && host_only=1
+
+out=target/bench-report
+mkdir -p "$out"
+
+venv=target/bench-venv
+if [ ! -x "$venv/bin/python" ]; then
+    python3 -m venv "$venv"
+fi
+"$venv/bin/pip" install -q "pin>=4,<5" cmeel-eigen
+prefix=$("$venv/bin/python" -c 'import cmeel, sys; print(cmeel.__path__[0] + ".prefix")' 2>/dev/null || true)
+if [ ! -d "$prefix/include/pinocchio" ]; then
+    prefix=$(find "$venv" -maxdepth 5 -type d -name cmeel.prefix | head -n 1)
+fi
+echo "==> building the Pinocchio harness (header-only, -O3; takes a minute or two)"
+harness=$out/puma_bench
+if [ ! -x "$harness" ] || [ bench/pinocchio/puma_bench.cpp -nt "$harness" ]; then
+    g++ -O3 -DNDEBUG -march=native -std=c++17 \
+        -DBOOST_MPL_LIMIT_LIST_SIZE=30 -DBOOST_MPL_LIMIT_VECTOR_SIZE=30 \
+        -DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS -DBOOST_FUSION_INVOKE_MAX_ARITY=12 \
+        -I"$prefix/include" -I"$prefix/include/eigen3" \
+        bench/pinocchio/puma_bench.cpp -o "$harness"
+fi
+
+echo "==> checking that both sides model the same PUMA 560"
+"$harness" 2>/dev/null > "$out/pinocchio-1.txt"
+cargo run -q --release -p gearbot-bench --example armature_tau > "$out/gearbot-armature.txt"
+
+echo "==> criterion (host), between two Pinocchio runs"
+cargo bench -q -p gearbot-bench --bench dynamics -- --noplot 2>&1 | tee "$out/criterion.txt" | grep -E "time:" | head -n 200 || true
+"$harness" 2>/dev/null > "$out/pinocchio-2.txt"
+
+if [ "$host_only" = 0 ] && [ -x scripts/target.sh ]; then
+    echo "==> Cortex-M4F instruction counts (QEMU -icount)"
+    scripts/target.sh icount > "$out/icount.txt"
+fi
+
+python3 bench/report.py "$out" > BENCHMARKS.md.new
+mv BENCHMARKS.md.new BENCHMARKS.md
+echo "==> wrote BENCHMARKS.md"
