@@ -1,0 +1,123 @@
+//! Reference trajectories in `f64` for the offline tools (inverse dynamics
+//! along a move, energy, the planet comparison) and the scenario planner.
+//! The closed loop itself plays the firmware's own `f32` trajectories.
+
+use serde::{Deserialize, Serialize};
+
+/// The blend of a point-to-point move.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ProfileKind {
+    /// `10τ³ − 15τ⁴ + 6τ⁵`: zero speed and acceleration at the ends.
+    Quintic,
+    /// `35τ⁴ − 84τ⁵ + 70τ⁶ − 20τ⁷`: zero speed, acceleration and jerk.
+    #[default]
+    ZeroJerk,
+}
+
+impl ProfileKind {
+    /// `(s, ds/dτ, d²s/dτ²)` at `tau` clamped to `[0, 1]`.
+    pub fn blend(self, tau: f64) -> (f64, f64, f64) {
+        let t = tau.clamp(0.0, 1.0);
+        match self {
+            ProfileKind::Quintic => (
+                t.powi(3) * (10.0 + t * (-15.0 + t * 6.0)),
+                t * t * (30.0 + t * (-60.0 + t * 30.0)),
+                t * (60.0 + t * (-180.0 + t * 120.0)),
+            ),
+            ProfileKind::ZeroJerk => (
+                t.powi(4) * (35.0 + t * (-84.0 + t * (70.0 + t * -20.0))),
+                t.powi(3) * (140.0 + t * (-420.0 + t * (420.0 + t * -140.0))),
+                t * t * (420.0 + t * (-1680.0 + t * (2100.0 + t * -840.0))),
+            ),
+        }
+    }
+}
+
+/// A joint-space point-to-point move.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Move {
+    /// Start, rad (m).
+    pub start: Vec<f64>,
+    /// End, rad (m).
+    pub end: Vec<f64>,
+    /// Duration, s.
+    pub duration: f64,
+    /// Blend.
+    pub profile: ProfileKind,
+}
+
+/// A reference sample.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Sample {
+    /// Position.
+    pub q: Vec<f64>,
+    /// Speed.
+    pub qd: Vec<f64>,
+    /// Acceleration.
+    pub qdd: Vec<f64>,
+}
+
+impl Move {
+    /// The reference at `t` s (held at the ends outside `[0, duration]`).
+    pub fn sample(&self, t: f64) -> Sample {
+        let (s, ds, dds) = self.profile.blend(t / self.duration);
+        let inv = 1.0 / self.duration;
+        let d: Vec<f64> = self
+            .end
+            .iter()
+            .zip(&self.start)
+            .map(|(e, s)| e - s)
+            .collect();
+        Sample {
+            q: self.start.iter().zip(&d).map(|(a, d)| a + d * s).collect(),
+            qd: d.iter().map(|d| d * ds * inv).collect(),
+            qdd: d.iter().map(|d| d * dds * inv * inv).collect(),
+        }
+    }
+}
+
+/// Elbow configuration of the planar 2R arm.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ElbowKind {
+    /// `q2 ≥ 0` (the planar-arm document's case).
+    #[default]
+    Down,
+    /// `q2 ≤ 0`.
+    Up,
+}
+
+/// Closed-form planar 2R inverse kinematics (`x = l1 c1 + l2 c12`).
+///
+/// # Errors
+/// A target out of reach.
+pub fn planar_ik(x: f64, y: f64, l1: f64, l2: f64, elbow: ElbowKind) -> Result<[f64; 2], String> {
+    let c2 = (x * x + y * y - l1 * l1 - l2 * l2) / (2.0 * l1 * l2);
+    if !(-1.0 - 1e-6..=1.0 + 1e-6).contains(&c2) {
+        return Err(format!("point ({x}, {y}) m is out of the arm's reach"));
+    }
+    let mut q2 = c2.clamp(-1.0, 1.0).acos();
+    if elbow == ElbowKind::Up {
+        q2 = -q2;
+    }
+    let q1 = y.atan2(x) - (l2 * q2.sin()).atan2(l1 + l2 * q2.cos());
+    Ok([q1, q2])
+}
+
+/// The planar-arm document's move (`PLANAR_2R_MOVE`) in joint space, with
+/// the given elbow: both end points by inverse kinematics, then a
+/// zero-jerk joint-space blend.
+pub fn planar_2r_move(elbow: ElbowKind) -> Move {
+    let m = gearbot_core::presets::PLANAR_2R_MOVE;
+    let l = gearbot_core::presets::PLANAR_2R_LINK_LENGTH;
+    // The move's ends are within reach (the start is the stretched arm).
+    let a = planar_ik(m.start[0], m.start[1], l, l, elbow).unwrap_or([0.0, 0.0]);
+    let b = planar_ik(m.end[0], m.end[1], l, l, elbow).unwrap_or([0.0, 0.0]);
+    Move {
+        start: a.to_vec(),
+        end: b.to_vec(),
+        duration: m.duration,
+        profile: ProfileKind::ZeroJerk,
+    }
+}
