@@ -1,0 +1,313 @@
+#!/usr/bin/env bash
+# Everything that builds and runs for the Cortex-M4F (thumbv7em-none-eabihf).
+#
+#   scripts/target.sh install   toolchain, QEMU and LLVM tools (apt, idempotent, needs root)
+#   scripts/target.sh build     gearbot-core / gearbot-fw as thumbv7em libraries
+#                               (default, defmt, micromath)
+#   scripts/target.sh check     no panic path (panic-never link), no soft-float double
+#                               routine (__aeabi_d*) reachable from the control path,
+#                               no allocator symbol
+#   scripts/target.sh qemu      build and run the QEMU images (libm, micromath), compare
+#                               their output with ci/expected/qemu-demo*.run, their sizes
+#                               with ci/expected/*.size, record ci/expected/qemu-icount.txt
+#   scripts/target.sh board     build the STM32F4 example (boards/stm32f4)
+#   scripts/target.sh all       all of the above, in that order
+#
+# Options (after the subcommand): --bless  rewrite ci/expected/*.run and *.size
+# from this run instead of comparing.
+#
+# Toolchain route: with the rustup target installed
+# (`rustup target add thumbv7em-none-eabihf`), plain `cargo build --target ...`;
+# otherwise Debian's rustc-web 1.96 with its rust-src and `-Zbuild-std=core`
+# (RUSTC_BOOTSTRAP=1), in a target directory of its own. Force one with
+# GEARBOT_TARGET_ROUTE=rustup|debian.
+#
+# GEARBOT_CHECK=warn turns `check` failures into warnings (a transitional
+# escape hatch; the default is to fail).
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+cd "$root"
+
+TARGET=thumbv7em-none-eabihf
+QEMU_TIMEOUT=${QEMU_TIMEOUT:-120}
+# Size margins (ci/expected/*.size): fail if an image grows by more than this.
+TEXT_MARGIN_PCT=10
+RAM_MARGIN_PCT=10
+RAM_MARGIN_BYTES=256
+# Instruction counts: warn (never fail) if a count grows by more than this.
+ICOUNT_WARN_PCT=10
+
+bless=0
+cmd=${1:-all}
+shift || true
+for a in "$@"; do
+    case $a in
+        --bless) bless=1 ;;
+        *) echo "target.sh: unknown option $a" >&2; exit 2 ;;
+    esac
+done
+
+say() { printf '\n--> %s\n' "$*"; }
+die() { printf 'target.sh: FAIL: %s\n' "$*" >&2; exit 1; }
+have() { command -v "$1" >/dev/null 2>&1; }
+
+rustup_has_target() {
+    have rustup && rustup target list --installed 2>/dev/null | grep -qx "$TARGET"
+}
+
+route() {
+    case ${GEARBOT_TARGET_ROUTE:-auto} in
+        rustup | debian) echo "$GEARBOT_TARGET_ROUTE" ;;
+        auto) if rustup_has_target; then echo rustup; else echo debian; fi ;;
+        *) die "GEARBOT_TARGET_ROUTE must be rustup or debian" ;;
+    esac
+}
+
+apt_install() {
+    if [ "$(id -u)" -ne 0 ]; then
+        die "missing packages: $*; install them with: sudo apt-get install -y $*"
+    fi
+    say "apt-get install $*"
+    export DEBIAN_FRONTEND=noninteractive
+    apt-get update -qq
+    apt-get install -y -qq --no-install-recommends "$@" >/dev/null
+}
+
+cmd_install() {
+    local pkgs=()
+    have qemu-system-arm || pkgs+=(qemu-system-arm)
+    have llvm-objdump-22 && have llvm-nm-22 && have llvm-size-22 && have llvm-cxxfilt-22 || pkgs+=(llvm-22)
+    have timeout || pkgs+=(coreutils)
+    if [ "$(route)" = debian ]; then
+        [ -x /usr/bin/rustc ] && /usr/bin/rustc --print target-list | grep -qx "$TARGET" || pkgs+=(rustc-web)
+        [ -x /usr/bin/cargo ] || pkgs+=(cargo-web)
+        [ -d /usr/lib/rustlib/src/rust/library/core ] || pkgs+=(rust-web-src)
+        have rust-lld || pkgs+=(rust-web-llvm lld-22)
+    fi
+    if [ ${#pkgs[@]} -gt 0 ]; then apt_install "${pkgs[@]}"; fi
+    say "toolchain route: $(route)"
+    if [ "$(route)" = debian ]; then /usr/bin/rustc -V; else rustc -V; fi
+    qemu-system-arm --version | head -1
+}
+
+# cargo for the target, in the chosen route. Usage: tcargo DIR ARGS...
+tcargo() {
+    local dir=$1
+    shift
+    if [ "$(route)" = rustup ]; then
+        (cd "$dir" && CARGO_TARGET_DIR="$root/target-thumb-rustup" cargo "$@" --target $TARGET)
+    else
+        (cd "$dir" && CARGO_TARGET_DIR="$root/target-thumb" RUSTC_BOOTSTRAP=1 RUSTC=/usr/bin/rustc \
+            /usr/bin/cargo "$@" -Zbuild-std=core --target $TARGET)
+    fi
+}
+
+tdir() {
+    if [ "$(route)" = rustup ]; then echo "$root/target-thumb-rustup"; else echo "$root/target-thumb"; fi
+}
+
+cmd_build() {
+    say "gearbot-core and gearbot-fw as $TARGET libraries ($(route) route)"
+    local combos=(
+        "gearbot-core|"
+        "gearbot-core|defmt"
+        "gearbot-core|micromath"
+        "gearbot-fw|"
+        "gearbot-fw|defmt"
+        "gearbot-fw|micromath"
+    )
+    for c in "${combos[@]}"; do
+        local pkg=${c%%|*} feat=${c#*|}
+        echo "    $pkg ${feat:-(no features)}"
+        if [ -n "$feat" ]; then
+            tcargo "$root" build --release -q -p "$pkg" --lib --features "$feat" || die "$pkg --features $feat does not build for $TARGET"
+        else
+            tcargo "$root" build --release -q -p "$pkg" --lib || die "$pkg does not build for $TARGET"
+        fi
+    done
+}
+
+# Builds the QEMU images; leaves them in $(tdir)/images/qemu-demo-{libm,micromath}.elf
+build_images() {
+    local out
+    out="$(tdir)/images"
+    mkdir -p "$out"
+    for trig in libm micromath; do
+        local feat=()
+        [ $trig = micromath ] && feat=(--features micromath)
+        tcargo "$root/firmware" build --release -q --locked --bin qemu-demo "${feat[@]}" ||
+            die "firmware/qemu-demo ($trig) does not build"
+        cp "$(tdir)/$TARGET/release/qemu-demo" "$out/qemu-demo-$trig.elf"
+    done
+}
+
+run_qemu() { # ELF -> stdout of the run; exit status of the image
+    timeout "$QEMU_TIMEOUT" qemu-system-arm -machine mps2-an386 -cpu cortex-m4 -nographic \
+        -monitor none -serial none -icount shift=0 \
+        -semihosting-config enable=on,target=native -kernel "$1" </dev/null
+}
+
+# size_line ELF -> "text data bss"
+size_line() { llvm-size-22 "$1" | awk 'NR == 2 { print $1, $2, $3 }'; }
+
+check_size() { # NAME ELF
+    local name=$1 elf=$2 file="ci/expected/$1.size"
+    local text data bss
+    read -r text data bss <<<"$(size_line "$elf")"
+    echo "    $name: text $text  data $data  bss $bss (bytes)"
+    if [ $bless = 1 ] || [ ! -f "$file" ]; then
+        printf 'text %s\ndata %s\nbss %s\n' "$text" "$data" "$bss" >"$file"
+        echo "    wrote $file"
+        return 0
+    fi
+    local et ed eb
+    et=$(awk '$1 == "text" { print $2 }' "$file")
+    ed=$(awk '$1 == "data" { print $2 }' "$file")
+    eb=$(awk '$1 == "bss" { print $2 }' "$file")
+    local tmax=$((et + et * TEXT_MARGIN_PCT / 100))
+    local ram=$((data + bss)) eram=$((ed + eb))
+    local rmax=$((eram + eram * RAM_MARGIN_PCT / 100 + RAM_MARGIN_BYTES))
+    local fail=0
+    if [ "$text" -gt "$tmax" ]; then
+        echo "    $name: text grew from $et to $text bytes (more than $TEXT_MARGIN_PCT %)" >&2
+        fail=1
+    fi
+    if [ "$ram" -gt "$rmax" ]; then
+        echo "    $name: static RAM (data+bss) grew from $eram to $ram bytes (limit $rmax)" >&2
+        fail=1
+    fi
+    if [ "$text" -lt $((et - et * TEXT_MARGIN_PCT / 100)) ]; then
+        echo "    note: $name text shrank from $et to $text bytes; update with: scripts/target.sh qemu --bless"
+    fi
+    return $fail
+}
+
+cmd_qemu() {
+    say "QEMU images (mps2-an386, Cortex-M4F, -icount shift=0)"
+    build_images
+    mkdir -p ci/expected
+    local out fail=0 icount_new
+    out="$(tdir)/images"
+    icount_new=$(mktemp)
+    {
+        echo "# Executed instructions per call on the emulated Cortex-M4F (QEMU mps2-an386,"
+        echo "# -icount shift=0: SysTick ticks x 40, median of windows, empty window subtracted),"
+        echo "# and peak stack bytes of one call (stack painting). Regenerated by"
+        echo "# scripts/target.sh qemu; toolchain: $(route) route."
+        echo "# kind trig preset what value"
+    } >"$icount_new"
+    for trig in libm micromath; do
+        local elf="$out/qemu-demo-$trig.elf" name=qemu-demo
+        [ $trig = micromath ] && name=qemu-demo-micromath
+        local log status=0
+        log=$(run_qemu "$elf") || status=$?
+        printf '%s\n' "$log" | grep -v '^@' | sed 's/^/    | /'
+        local run="$out/$name.run"
+        printf '%s\n' "$log" | grep -v '^@' >"$run" || true
+        printf '%s\n' "$log" | grep '^@' | sed 's/^@//' >>"$icount_new" || true
+        if [ $status = 124 ]; then
+            echo "    $name: QEMU timed out after $QEMU_TIMEOUT s" >&2
+            fail=1
+        elif [ $status != 0 ]; then
+            echo "    $name: the image exited with failure (status $status)" >&2
+            fail=1
+        fi
+        if [ $bless = 1 ] || [ ! -f "ci/expected/$name.run" ]; then
+            cp "$run" "ci/expected/$name.run"
+            echo "    wrote ci/expected/$name.run"
+        elif ! diff -u "ci/expected/$name.run" "$run" >&2; then
+            echo "    $name: output differs from ci/expected/$name.run (diff above)" >&2
+            fail=1
+        fi
+        check_size "$name" "$elf" || fail=1
+    done
+    # Instruction counts: compare with the committed file, warn only.
+    if [ -f ci/expected/qemu-icount.txt ]; then
+        awk -v pct="$ICOUNT_WARN_PCT" '
+            /^#/ { next }
+            FNR == NR { old[$1 " " $2 " " $3 " " $4] = $5; next }
+            { k = $1 " " $2 " " $3 " " $4
+              if ((k in old) && $5 > old[k] * (1 + pct / 100))
+                  printf "    warning: %s went from %d to %d (+%.0f %%)\n", k, old[k], $5, 100 * ($5 / old[k] - 1) }
+        ' ci/expected/qemu-icount.txt "$icount_new"
+    fi
+    cp "$icount_new" ci/expected/qemu-icount.txt
+    rm -f "$icount_new"
+    echo "    instruction counts and stack peaks: ci/expected/qemu-icount.txt"
+    grep -v '^#' ci/expected/qemu-icount.txt | sed 's/^/    /'
+    [ $fail = 0 ] || die "QEMU run (see above)"
+}
+
+SOFT_DOUBLE='^__aeabi_(d[a-z0-9]+|[a-z0-9]+2d)$|^__[a-z]+df[23]$|^__(extendsfdf2|truncdfsf2)$'
+PANICS='core9panicking|panic_bounds_check|slice_index_fail|slice_(start|end)_index_len_fail|panic_fmt|rust_begin_unwind'
+ALLOC='__rust_alloc|__rust_alloc_zeroed|__rust_realloc|__rust_dealloc|__rg_alloc|__rdl_alloc|__rust_no_alloc_shim'
+
+demangle() { llvm-cxxfilt-22 | sed -E 's/::h?[0-9a-f]{16}//g'; }
+
+cmd_check() {
+    say "no panic path, no soft-float double, no allocator on the control path"
+    local fail=0 out
+    build_images
+    out="$(tdir)/images"
+    for trig in libm micromath; do
+        local elf="$out/qemu-demo-$trig.elf"
+        echo "    [$trig] soft-float double routines reachable from gb_cp_* (the control path):"
+        scripts/target-callgraph.sh "$elf" '^gb_cp_' "$SOFT_DOUBLE" soft-double-call | demangle | sed 's/^/    /' ||
+            { echo "    [$trig] FAIL: __aeabi_d* on the control path" >&2; fail=1; }
+        echo "    [$trig] panic entry points reachable from gb_cp_*:"
+        scripts/target-callgraph.sh "$elf" '^gb_cp_' "$PANICS" panic-path | demangle | sed 's/^/    /' ||
+            { echo "    [$trig] FAIL: panicking branch on the control path" >&2; fail=1; }
+        if llvm-nm-22 "$elf" | awk '{ print $NF }' | grep -Eq "^($ALLOC)$"; then
+            echo "    [$trig] FAIL: allocator symbol linked:" >&2
+            llvm-nm-22 "$elf" | grep -E "$ALLOC" >&2
+            fail=1
+        else
+            echo "    [$trig] no allocator symbol linked"
+        fi
+        local feat=panic-never
+        [ $trig = micromath ] && feat=panic-never,micromath
+        echo "    [$trig] panic-never link of the control path (nopanic-check):"
+        local log
+        if log=$(tcargo "$root/firmware" build --release -q --locked --bin nopanic-check --features $feat 2>&1); then
+            echo "    [$trig] links with panic-never: no reachable panic"
+        else
+            printf '%s\n' "$log" | grep -E 'panic-never|error' | head -5 | sed 's/^/    /' >&2
+            echo "    [$trig] FAIL: the control path has a panicking branch (panic-never link failed)" >&2
+            fail=1
+        fi
+    done
+    if [ $fail != 0 ]; then
+        if [ "${GEARBOT_CHECK:-fail}" = warn ]; then
+            echo "target.sh: WARNING: check failed (GEARBOT_CHECK=warn: not fatal)" >&2
+        else
+            die "check (see above)"
+        fi
+    fi
+}
+
+cmd_board() {
+    say "STM32F4 board example (boards/stm32f4)"
+    [ -d boards/stm32f4 ] || die "boards/stm32f4 is missing"
+    tcargo "$root/boards/stm32f4" build --release -q --locked || die "boards/stm32f4 does not build"
+    llvm-size-22 "$(tdir)/$TARGET/release/gearbot-stm32f4" | sed 's/^/    /'
+}
+
+case $cmd in
+    install) cmd_install ;;
+    build) cmd_install >/dev/null && cmd_build ;;
+    check) cmd_install >/dev/null && cmd_check ;;
+    qemu) cmd_install >/dev/null && cmd_qemu ;;
+    board) cmd_install >/dev/null && cmd_board ;;
+    all)
+        cmd_install
+        cmd_build
+        cmd_qemu
+        cmd_check
+        cmd_board
+        ;;
+    *)
+        sed -n '2,26p' "$0"
+        exit 2
+        ;;
+esac
+echo "target.sh $cmd: ok"
