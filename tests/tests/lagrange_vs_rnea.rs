@@ -1,0 +1,212 @@
+//! The independent Lagrangian route (`gearbot_tests::lagrange`) against
+//! RNEA and CRBA of gearbot-core, on every preset and on random physically
+//! valid robots.
+//!
+//! Tolerance: `‖τ_rnea − τ_lagrange‖∞ ≤ 1e-8 · S`, `S = max(‖τ‖∞, ‖g‖∞,
+//! ‖M qdd‖∞, ‖C qd‖∞)`; the Lagrangian route differentiates `M(q)` and `V(q)`
+//! numerically (4-point stencil, h = 1e-3: truncation ~1e-13, rounding
+//! ~1e-13 relative), so 1e-8 leaves a wide margin yet catches any missing or
+//! wrong physical term (which shows at 1e-3 or above). Mass matrices:
+//! `‖M_crba − M_lagrange‖∞ ≤ 1e-10 · ‖M‖∞` (no differentiation involved).
+
+use gearbot_core::algorithm::{crba, kinetic_energy, potential_energy, rnea};
+use gearbot_core::model::RobotSpec;
+use gearbot_core::{presets, Data, Model};
+use gearbot_tests::lagrange::Lagrange;
+use gearbot_tests::random::{kinds, random_robot, random_state, Options};
+use gearbot_tests::rng::Rng;
+use gearbot_tests::{max_abs, max_abs_diff};
+
+const TAU_TOL: f64 = 1e-8;
+const M_TOL: f64 = 1e-10;
+
+fn compare<const N: usize>(
+    name: &str,
+    spec: &RobotSpec<f64, N>,
+    lag: &Lagrange<N>,
+    rng: &mut Rng,
+    states: usize,
+    per_link: bool,
+) {
+    let model = Model::new(spec).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let mut data = Data::new();
+    let kinds = kinds(spec);
+    for s in 0..states {
+        let (q, qd, qdd) = random_state(rng, &kinds);
+        let terms = lag.terms(&q, &qd, &qdd);
+        let expect = terms.tau();
+        let tau = *rnea(&model, &mut data, &q, &qd, &qdd);
+        let scale = terms.scale();
+        let err = max_abs_diff(&tau, expect.as_slice());
+        if std::env::var_os("GEARBOT_REPORT").is_some() {
+            eprintln!("{name}: tau err/S = {:e}", err / scale);
+        }
+        assert!(
+            err <= TAU_TOL * scale,
+            "{name} state {s}: rnea {tau:?} vs lagrange {:?} (err {err:e}, S {scale:e})\nq {q:?} qd {qd:?} qdd {qdd:?}",
+            expect.as_slice()
+        );
+
+        let m_ref = lag.mass_matrix(&q);
+        let m = *crba(&model, &mut data, &q);
+        let flat: Vec<f64> = m.iter().flatten().copied().collect();
+        let flat_ref: Vec<f64> = (0..N)
+            .flat_map(|i| (0..N).map(move |j| (i, j)))
+            .map(|(i, j)| m_ref[(i, j)])
+            .collect();
+        let err = max_abs_diff(&flat, &flat_ref);
+        assert!(
+            err <= M_TOL * max_abs(&flat_ref),
+            "{name} state {s}: crba {m:?} vs lagrange {m_ref} (err {err:e})"
+        );
+
+        // Per-link kinetic energies of the same bodies (same tolerance as M).
+        let e = kinetic_energy(&model, &mut data, &q, &qd);
+        let e_ref = lag.kinetic_energy(&q, &qd);
+        let tol = M_TOL * e_ref.total.abs().max(1e-9) * 10.0;
+        assert!((e.total - e_ref.total).abs() <= tol, "{name}: total energy");
+        assert!(
+            !per_link || (e.base - e_ref.base).abs() <= tol,
+            "{name}: base energy"
+        );
+        for i in (0..N).filter(|_| per_link) {
+            assert!(
+                (e.links[i] - e_ref.links[i]).abs() <= tol,
+                "{name} state {s}: link {i} energy {} vs {}",
+                e.links[i],
+                e_ref.links[i]
+            );
+        }
+        // Potential energy: same definition (zero at the base origin); bodies
+        // on the base count as constants, which a member-by-member gearbox
+        // model may assign differently, so compare V(q) − V(0) there.
+        let zero = [0.0; N];
+        let (mut v, mut v_ref) = (
+            potential_energy(&model, &mut data, &q),
+            lag.potential(&q),
+        );
+        if !per_link {
+            v -= potential_energy(&model, &mut data, &zero);
+            v_ref -= lag.potential(&zero);
+        }
+        assert!(
+            (v - v_ref).abs() <= 1e-10 * (1.0 + v_ref.abs()),
+            "{name}: potential {v} vs {v_ref}"
+        );
+    }
+}
+
+#[test]
+fn presets_agree_with_lagrange() {
+    let mut rng = Rng::new(1);
+    for planets in 3..=6 {
+        let spec = presets::planar_2r_spec::<f64>(planets).unwrap();
+        let lag = Lagrange::from_spec(&spec);
+        compare(&format!("planar_2r({planets})"), &spec, &lag, &mut rng, 40, true);
+    }
+    let spec = presets::puma560_spec::<f64>();
+    compare("puma560", &spec, &Lagrange::from_spec(&spec), &mut rng, 60, true);
+    let spec = presets::gantry_spec::<f64>();
+    compare("gantry", &spec, &Lagrange::from_spec(&spec), &mut rng, 40, true);
+}
+
+/// The planar arm's gearboxes modelled member by member (each planet on its
+/// own) instead of through the builder's rotor elements.
+#[test]
+fn planar_gearboxes_member_by_member() {
+    let mut rng = Rng::new(2);
+    for planets in 3..=6 {
+        let spec = presets::planar_2r_spec::<f64>(planets).unwrap();
+        let mut lag = Lagrange::from_spec(&spec);
+        // Rebuild the preset's gearbox description (the preset documents it).
+        for j in 0..2 {
+            lag.use_gearbox(j, &planar_gearbox(planets));
+        }
+        compare(&format!("planar_2r({planets}) members"), &spec, &lag, &mut rng, 20, true);
+    }
+}
+
+fn planar_gearbox(planets: u8) -> gearbot_core::actuator::Gearbox<f64> {
+    use gearbot_core::actuator::{FixedMember, GearBody, Gearbox, PlanetaryStage};
+    let mut stages = heapless::Vec::new();
+    let _ = stages.push(PlanetaryStage {
+        sun_teeth: 20,
+        planet_teeth: 10,
+        ring_teeth: 40,
+        planets,
+        fixed: FixedMember::Carrier,
+        orbit_radius: 0.0,
+        sun: GearBody {
+            mass: 0.0,
+            axial_inertia: 0.01574,
+            transverse_inertia: 0.01574,
+        },
+        planet: GearBody {
+            mass: 0.0,
+            axial_inertia: 0.00314,
+            transverse_inertia: 0.00314,
+        },
+        ring: GearBody::default(),
+        carrier: GearBody::default(),
+    });
+    Gearbox {
+        motor: GearBody::default(),
+        stages,
+        inboard_axis: [0.0, 0.0, 1.0],
+        inboard_position: [0.0; 3],
+        outboard_axis: [0.0, 0.0, 1.0],
+        outboard_position: [-0.4, 0.0, 0.0],
+        efficiency: 1.0,
+    }
+}
+
+fn random_models<const N: usize>(seed: u64, models: usize, states: usize) {
+    let mut rng = Rng::new(seed);
+    for k in 0..models {
+        let robot = random_robot::<N>(&mut rng, Options::default());
+        let lag = Lagrange::from_spec(&robot.spec);
+        compare(&format!("random N={N} #{k}"), &robot.spec, &lag, &mut rng, states, true);
+    }
+}
+
+#[test]
+fn random_models_agree_with_lagrange() {
+    random_models::<1>(10, 40, 5);
+    random_models::<2>(11, 40, 5);
+    random_models::<3>(12, 40, 4);
+    random_models::<5>(13, 25, 3);
+    random_models::<7>(14, 10, 3);
+}
+
+/// Gearbox-driven joints, with the gearboxes modelled member by member from
+/// their teeth counts (carrier-, ring- and sun-fixed, one and two stages,
+/// each planet on its orbit): checks the planetary builder's speeds and
+/// folded masses, not only the rotor algebra.
+#[test]
+fn random_gearboxes_member_by_member() {
+    let mut rng = Rng::new(20);
+    let opt = Options {
+        gearbox: 0.8,
+        ..Options::default()
+    };
+    let mut seen = std::collections::HashSet::new();
+    for k in 0..60 {
+        let robot = random_robot::<3>(&mut rng, opt);
+        let mut lag = Lagrange::from_spec(&robot.spec);
+        for (j, gb) in &robot.gearboxes {
+            lag.use_gearbox(*j, gb);
+            seen.insert((
+                gb.stages.len(),
+                gb.stages.iter().map(|s| format!("{:?}", s.fixed)).collect::<Vec<_>>(),
+            ));
+        }
+        compare(&format!("gearbox robot #{k}"), &robot.spec, &lag, &mut rng, 3, false);
+    }
+    for fixed in ["Carrier", "Ring", "Sun"] {
+        assert!(
+            seen.iter().any(|(n, f)| *n == 1 && f[0] == fixed),
+            "no single {fixed}-fixed stage tried"
+        );
+    }
+    assert!(seen.iter().any(|(n, _)| *n == 2), "no 2-stage gearbox tried");
+}
