@@ -1,0 +1,209 @@
+//! The firmware's own hardware traits, for what embedded-hal 1.0 has no
+//! trait for: a torque-commanded joint actuator, a joint position sensor and
+//! a free-running hardware counter (a timer in quadrature-decoder mode).
+//!
+//! They follow embedded-hal's layering: each trait has an associated `Error`
+//! type whose [`kind()`](ActuatorError::kind) maps any driver-specific error
+//! to a small `#[non_exhaustive]` `ErrorKind` that generic code (the
+//! supervisor) can act on.
+
+use core::fmt::Debug;
+
+/// What went wrong in a [`JointActuator`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
+pub enum ActuatorErrorKind {
+    /// The PWM peripheral refused a duty cycle.
+    Pwm,
+    /// A direction or enable pin could not be driven.
+    Pin,
+    /// The command was NaN or infinite (it is not applied).
+    NonFinite,
+    /// Anything else.
+    Other,
+}
+
+/// What went wrong in a [`JointSensor`] or a motor-side encoder.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
+pub enum SensorErrorKind {
+    /// The bus (SPI, …) failed.
+    Bus,
+    /// A frame failed its parity check.
+    Parity,
+    /// The device set its error flag (framing, command or magnetic fault).
+    ErrorFlag,
+    /// The reading did not change when it must have, or is older than allowed.
+    Stale,
+    /// The hardware counter could not be read.
+    Counter,
+    /// Anything else.
+    Other,
+}
+
+/// What went wrong in a [`Counter`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
+pub enum CounterErrorKind {
+    /// The peripheral is not running or not configured.
+    NotRunning,
+    /// Anything else.
+    Other,
+}
+
+/// An actuator error.
+pub trait ActuatorError: Debug {
+    /// The generic kind of this error.
+    fn kind(&self) -> ActuatorErrorKind;
+}
+
+/// A sensor error.
+pub trait SensorError: Debug {
+    /// The generic kind of this error.
+    fn kind(&self) -> SensorErrorKind;
+}
+
+/// A counter error.
+pub trait CounterError: Debug {
+    /// The generic kind of this error.
+    fn kind(&self) -> CounterErrorKind;
+}
+
+impl ActuatorError for ActuatorErrorKind {
+    fn kind(&self) -> ActuatorErrorKind {
+        *self
+    }
+}
+impl SensorError for SensorErrorKind {
+    fn kind(&self) -> SensorErrorKind {
+        *self
+    }
+}
+impl CounterError for CounterErrorKind {
+    fn kind(&self) -> CounterErrorKind {
+        *self
+    }
+}
+impl ActuatorError for core::convert::Infallible {
+    fn kind(&self) -> ActuatorErrorKind {
+        match *self {}
+    }
+}
+impl SensorError for core::convert::Infallible {
+    fn kind(&self) -> SensorErrorKind {
+        match *self {}
+    }
+}
+impl CounterError for core::convert::Infallible {
+    fn kind(&self) -> CounterErrorKind {
+        match *self {}
+    }
+}
+
+/// Which limit cut a torque command short.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Saturation {
+    /// The current limit was reached.
+    pub current: bool,
+    /// The supply voltage was reached (duty 100 %).
+    pub voltage: bool,
+}
+
+impl Saturation {
+    /// Either limit was reached.
+    pub fn any(&self) -> bool {
+        self.current || self.voltage
+    }
+}
+
+/// What an actuator did with a torque command.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Applied {
+    /// Joint torque the drive expects to produce after its limits, N·m
+    /// (N for a prismatic joint), joint side.
+    pub torque: f32,
+    /// Which limits were hit.
+    pub saturation: Saturation,
+}
+
+/// A joint driven by torque (force) commands: a motor, its power stage and
+/// its gear train, seen from the joint.
+pub trait JointActuator {
+    /// Driver error.
+    type Error: ActuatorError;
+
+    /// Commands joint torque `tau` (N·m, joint side) while the joint moves
+    /// at `qd` (rad/s; used for back-EMF and the power balance), enabling the
+    /// drive if needed. Returns what the drive could deliver.
+    ///
+    /// # Errors
+    /// The driver's error; the caller should then call
+    /// [`disable`](Self::disable).
+    fn set_torque(&mut self, tau: f32, qd: f32) -> Result<Applied, Self::Error>;
+
+    /// Removes torque at once (duty 0, enable low). Idempotent.
+    ///
+    /// # Errors
+    /// The driver's error.
+    fn disable(&mut self) -> Result<(), Self::Error>;
+}
+
+/// One joint's measured state.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct JointState {
+    /// Joint position, rad (m), relative to the joint's zero.
+    pub position: f32,
+    /// Estimated joint speed, rad/s (m/s).
+    pub velocity: f32,
+}
+
+/// A joint position sensor, read once per control period; it also supplies
+/// the speed estimate (see [`crate::sensing::JointEncoder`]).
+pub trait JointSensor {
+    /// Driver error.
+    type Error: SensorError;
+
+    /// Takes one sample.
+    ///
+    /// # Errors
+    /// The driver's error; the sensor's internal estimate coasts.
+    fn read(&mut self) -> Result<JointState, Self::Error>;
+}
+
+/// A free-running hardware up/down counter, e.g. an STM32 timer in encoder
+/// mode, that wraps at `2^BITS`.
+pub trait Counter {
+    /// Driver error.
+    type Error: CounterError;
+    /// Width of the counter, 1..=32 bits.
+    const BITS: u32;
+
+    /// The raw counter value, `0 .. 2^BITS`.
+    ///
+    /// # Errors
+    /// The driver's error.
+    fn count(&mut self) -> Result<u32, Self::Error>;
+}
+
+/// A motor-side position encoder whose raw value wraps at `2^raw_bits()`:
+/// an absolute single-turn encoder (wraps once per turn) or a hardware
+/// counter (wraps at its width). [`crate::sensing::MultiTurn`] unwraps it.
+pub trait MotorEncoder {
+    /// Driver error.
+    type Error: SensorError;
+
+    /// Width of the raw value, 1..=32 bits.
+    fn raw_bits(&self) -> u32;
+
+    /// Raw value, `0 .. 2^raw_bits()`.
+    ///
+    /// # Errors
+    /// The driver's error (bus, parity, device flag…).
+    fn read_raw(&mut self) -> Result<u32, Self::Error>;
+}

@@ -1,0 +1,37 @@
+//! From raw encoder values to joint positions and speeds.
+
+mod joint_encoder;
+mod multiturn;
+mod observer;
+
+pub use joint_encoder::{JointEncoder, JointEncoderConfig, JointEncoderConfigError};
+pub use multiturn::{signed_difference, MultiTurn};
+pub use observer::{ObserverConfig, ObserverConfigError, TrackingObserver};
+
+/// Wraps an angle to `(−π, π]`, rad, for trigonometry on a joint that may
+/// have turned many times. Exact for the arguments a joint reaches (the
+/// subtraction of a multiple of 2π loses at most `|x| · 2⁻²⁴`); NaN stays NaN.
+///
+/// ```
+/// use gearbot_fw::sensing::wrap_pi;
+/// use core::f32::consts::PI;
+/// assert!((wrap_pi(3.0 * PI) - PI).abs() < 1e-5);
+/// assert!((wrap_pi(-PI) - PI).abs() < 1e-6);
+/// assert_eq!(wrap_pi(0.5), 0.5);
+/// ```
+pub fn wrap_pi(x: f32) -> f32 {
+    use core::f32::consts::{PI, TAU};
+    if x > -PI && x <= PI {
+        return x;
+    }
+    let turns = libm::floorf((x + PI) / TAU);
+    let w = x - turns * TAU;
+    // w is in [−π, π) up to rounding; move the lower end to +π.
+    if w <= -PI {
+        w + TAU
+    } else if w > PI {
+        w - TAU
+    } else {
+        w
+    }
+}

@@ -1,0 +1,71 @@
+//! Multi-turn tracking of a wrapping raw position.
+
+/// The signed change from `old` to `new` of a value that wraps at
+/// `2^bits`, in `[-2^(bits-1), 2^(bits-1))`: exact as long as the true
+/// motion between the two samples is less than half the range.
+/// `bits` outside 1..=32 is treated as 32.
+///
+/// ```
+/// use gearbot_fw::sensing::signed_difference;
+/// assert_eq!(signed_difference(65_530, 4, 16), 10);   // wrapped upwards
+/// assert_eq!(signed_difference(4, 65_530, 16), -10);  // and back
+/// assert_eq!(signed_difference(16_380, 3, 14), 7);
+/// ```
+pub fn signed_difference(old: u32, new: u32, bits: u32) -> i32 {
+    let shift = if (1..=32).contains(&bits) {
+        32 - bits
+    } else {
+        0
+    };
+    (new.wrapping_sub(old).wrapping_shl(shift) as i32).wrapping_shr(shift)
+}
+
+/// Accumulates a wrapping raw position (single-turn absolute encoder or
+/// hardware counter) into an `i64` count that never wraps and never loses
+/// resolution: at 2^14 counts per turn it overflows after 5.6·10^14 turns.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct MultiTurn {
+    bits: u32,
+    last: Option<u32>,
+    counts: i64,
+}
+
+impl MultiTurn {
+    /// A tracker for a raw value `bits` wide (1..=32; others are read as 32).
+    pub const fn new(bits: u32) -> Self {
+        let bits = if bits >= 1 && bits <= 32 { bits } else { 32 };
+        Self {
+            bits,
+            last: None,
+            counts: 0,
+        }
+    }
+
+    /// Feeds one raw sample (bits above the width are ignored); returns the
+    /// accumulated count. The first sample starts the count at its raw value,
+    /// so an absolute encoder's first turn is absolute.
+    pub fn update(&mut self, raw: u32) -> i64 {
+        let mask = u32::MAX.wrapping_shr(32 - self.bits);
+        let raw = raw & mask;
+        match self.last {
+            None => self.counts = i64::from(raw),
+            Some(old) => {
+                let d = signed_difference(old, raw, self.bits);
+                self.counts = self.counts.saturating_add(i64::from(d));
+            }
+        }
+        self.last = Some(raw);
+        self.counts
+    }
+
+    /// The accumulated count.
+    pub fn counts(&self) -> i64 {
+        self.counts
+    }
+
+    /// Whether a first sample has been seen.
+    pub fn started(&self) -> bool {
+        self.last.is_some()
+    }
+}

@@ -1,0 +1,562 @@
+//! The safety supervisor: fault detection with debouncing, latching, and
+//! the reaction each fault calls for.
+//!
+//! Every check runs once per control step, on what that step measured and
+//! computed. A condition must hold for a configured number of consecutive
+//! steps before it *trips*; a tripped fault is *latched* (it stays in
+//! [`Supervisor::faults`] after the condition clears) until an explicit
+//! [`Controller::reset`](crate::control::Controller::reset), which is
+//! refused while any condition is still present.
+//!
+//! | fault | condition | trips after (`T` = control period) | reaction |
+//! |---|---|---|---|
+//! | [`Sensor`](FaultKind::Sensor) | a joint's sensor read fails (bus, parity, error flag, stale) | `sensor_failures` consecutive failures, i.e. `sensor_failures · T` | torque off (no position to stop with) |
+//! | [`NonFinite`](FaultKind::NonFinite) | NaN/∞ in a measured state, the reference or a computed torque | the same step | torque off |
+//! | [`PositionLimit`](FaultKind::PositionLimit) | `q` outside `position_limits` | `limit_samples · T` | `reactions.position_limit` (default controlled stop) |
+//! | [`Overspeed`](FaultKind::Overspeed) | `|qd| > speed_limits` | `limit_samples · T` | `reactions.overspeed` (default controlled stop) |
+//! | [`TorqueSaturation`](FaultKind::TorqueSaturation) | the drive reported current/voltage saturation, or the command exceeded the joint torque limit | `⌈saturation_time / T⌉ · T` | `reactions.torque_saturation` (default torque off) |
+//! | [`FollowingError`](FaultKind::FollowingError) | `|q_ref − q| > following_error` | `⌈following_error_time / T⌉ · T` | `reactions.following_error` (default controlled stop) |
+//! | [`SetpointTimeout`](FaultKind::SetpointTimeout) | streaming, and no new set-point | `⌈setpoint_timeout / T⌉ · T` after the last one | `reactions.setpoint_timeout` (default controlled stop) |
+//! | [`DeadlineOverrun`](FaultKind::DeadlineOverrun) | the caller-measured step time exceeded `deadline_ticks` | `deadline_overruns` consecutive overruns | `reactions.deadline_overrun` (default controlled stop) |
+//! | [`Actuator`](FaultKind::Actuator) | a drive returned an error | the same step | torque off |
+//!
+//! Reactions: **torque off** disables every drive in the step that trips
+//! and every step after. **Controlled stop** keeps the controller running,
+//! replaces the reference by a ramp that brings each joint's reference speed
+//! to zero at `stop_deceleration` (rad/s²), holds it for `stop_hold`, then
+//! removes torque; the stop lasts at most `max_j |qd_ref,j| / a_j + stop_hold
+//! + T`. A torque-off fault during a controlled stop cuts it short.
+
+use crate::hal::SensorErrorKind;
+use gearbot_core::model::Range;
+use gearbot_core::Model;
+
+/// The kinds of fault.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
+#[repr(u8)]
+pub enum FaultKind {
+    /// Sensor read failures (encoder error, parity, error flag, stale).
+    Sensor = 0,
+    /// NaN or infinity in the state, reference or command.
+    NonFinite = 1,
+    /// Joint outside its position range.
+    PositionLimit = 2,
+    /// Joint faster than its speed limit.
+    Overspeed = 3,
+    /// Sustained torque (current/voltage) saturation.
+    TorqueSaturation = 4,
+    /// Sustained following (tracking) error.
+    FollowingError = 5,
+    /// Set-point stream stopped (watchdog).
+    SetpointTimeout = 6,
+    /// Control step overran its deadline.
+    DeadlineOverrun = 7,
+    /// A drive reported an error.
+    Actuator = 8,
+}
+
+impl FaultKind {
+    const fn bit(self) -> u16 {
+        1 << (self as u8)
+    }
+}
+
+/// A tripped fault: its kind and the joint concerned, if one.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Fault {
+    /// What.
+    pub kind: FaultKind,
+    /// Which joint (0-based), for per-joint faults.
+    pub joint: Option<u8>,
+    /// For [`FaultKind::Sensor`], the kind of the last sensor error.
+    pub sensor_error: Option<SensorErrorKind>,
+}
+
+/// A set of [`FaultKind`]s (a bit mask).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct FaultSet(pub u16);
+
+impl FaultSet {
+    /// No fault.
+    pub const EMPTY: Self = Self(0);
+    /// Whether `kind` is in the set.
+    pub fn contains(self, kind: FaultKind) -> bool {
+        self.0 & kind.bit() != 0
+    }
+    /// Adds `kind`.
+    pub fn insert(&mut self, kind: FaultKind) {
+        self.0 |= kind.bit();
+    }
+    /// The set is empty.
+    pub fn is_empty(self) -> bool {
+        self.0 == 0
+    }
+}
+
+/// What the controller does when a fault trips.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum Reaction {
+    /// Decelerate every joint to rest at the configured deceleration, hold,
+    /// then torque off.
+    ControlledStop,
+    /// Disable every drive at once.
+    TorqueOff,
+}
+
+/// The reaction to each fault that has a choice (sensor, non-finite and
+/// actuator faults are always [`Reaction::TorqueOff`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Reactions {
+    /// Position limit.
+    pub position_limit: Reaction,
+    /// Overspeed.
+    pub overspeed: Reaction,
+    /// Sustained torque saturation.
+    pub torque_saturation: Reaction,
+    /// Following error.
+    pub following_error: Reaction,
+    /// Set-point timeout.
+    pub setpoint_timeout: Reaction,
+    /// Deadline overrun.
+    pub deadline_overrun: Reaction,
+}
+
+impl Default for Reactions {
+    fn default() -> Self {
+        Self {
+            position_limit: Reaction::ControlledStop,
+            overspeed: Reaction::ControlledStop,
+            torque_saturation: Reaction::TorqueOff,
+            following_error: Reaction::ControlledStop,
+            setpoint_timeout: Reaction::ControlledStop,
+            deadline_overrun: Reaction::ControlledStop,
+        }
+    }
+}
+
+impl Reactions {
+    /// The reaction to `kind`.
+    pub fn of(&self, kind: FaultKind) -> Reaction {
+        match kind {
+            FaultKind::PositionLimit => self.position_limit,
+            FaultKind::Overspeed => self.overspeed,
+            FaultKind::TorqueSaturation => self.torque_saturation,
+            FaultKind::FollowingError => self.following_error,
+            FaultKind::SetpointTimeout => self.setpoint_timeout,
+            FaultKind::DeadlineOverrun => self.deadline_overrun,
+            FaultKind::Sensor | FaultKind::NonFinite | FaultKind::Actuator => Reaction::TorqueOff,
+        }
+    }
+}
+
+/// Supervisor limits and timings. Times in s, positions in rad (m), speeds
+/// in rad/s (m/s). `None` disables a check.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SupervisorConfig<const N: usize> {
+    /// Allowed position range per joint.
+    pub position_limits: [Option<Range<f32>>; N],
+    /// Speed bound per joint (> 0).
+    pub speed_limits: [Option<f32>; N],
+    /// Joint torque bound per joint, N·m (> 0): commands are clamped to it,
+    /// and a clamped command counts as saturation.
+    pub torque_limits: [Option<f32>; N],
+    /// Consecutive samples beyond a position or speed limit before tripping (≥ 1).
+    pub limit_samples: u16,
+    /// Consecutive failed sensor reads before tripping (≥ 1).
+    pub sensor_failures: u16,
+    /// Saturation must last this long to trip, s.
+    pub saturation_time: Option<f32>,
+    /// Following-error bound per joint (> 0).
+    pub following_error: [Option<f32>; N],
+    /// The following error must last this long to trip, s.
+    pub following_error_time: f32,
+    /// Longest gap between streamed set-points, s.
+    pub setpoint_timeout: Option<f32>,
+    /// Longest allowed step duration, in the caller's ticks.
+    pub deadline_ticks: Option<u32>,
+    /// Consecutive overruns before tripping (≥ 1).
+    pub deadline_overruns: u16,
+    /// Deceleration of a controlled stop per joint, rad/s² (> 0).
+    pub stop_deceleration: [f32; N],
+    /// Time held at rest at the end of a controlled stop, s (≥ 0).
+    pub stop_hold: f32,
+    /// Reactions.
+    pub reactions: Reactions,
+}
+
+/// A [`SupervisorConfig`] field that is NaN, negative or inverted; the
+/// joint is given for per-joint fields.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
+pub enum SupervisorConfigError {
+    /// A position range with `min > max` or a NaN/∞ bound.
+    PositionLimits(usize),
+    /// A speed limit that is not finite and > 0.
+    SpeedLimit(usize),
+    /// A torque limit that is not finite and > 0.
+    TorqueLimit(usize),
+    /// A following-error bound that is not finite and > 0.
+    FollowingError(usize),
+    /// A stop deceleration that is not finite and > 0.
+    StopDeceleration(usize),
+    /// A time that is NaN, ∞ or negative (or zero where it must be positive).
+    Time,
+    /// A sample count of zero.
+    Count,
+}
+
+impl<const N: usize> SupervisorConfig<N> {
+    /// Limits from the model (position range, speed and torque bounds of
+    /// [`Model::limits`]) and defaults: 3 samples for limits and sensors,
+    /// 50 ms of saturation, following error 0.1 rad for 50 ms, no set-point
+    /// timeout or deadline, stops at 10 rad/s² held 50 ms.
+    pub fn from_model(model: &Model<f32, N>) -> Self {
+        let l = model.limits();
+        Self {
+            position_limits: core::array::from_fn(|j| l.get(j).and_then(|x| x.position)),
+            speed_limits: core::array::from_fn(|j| l.get(j).and_then(|x| x.velocity)),
+            torque_limits: core::array::from_fn(|j| l.get(j).and_then(|x| x.torque)),
+            limit_samples: 3,
+            sensor_failures: 3,
+            saturation_time: Some(0.05),
+            following_error: [Some(0.1); N],
+            following_error_time: 0.05,
+            setpoint_timeout: None,
+            deadline_ticks: None,
+            deadline_overruns: 3,
+            stop_deceleration: [10.0; N],
+            stop_hold: 0.05,
+            reactions: Reactions::default(),
+        }
+    }
+
+    /// Checks every field: `!(min <= max)` style, so NaN is an error, never
+    /// "no limit".
+    ///
+    /// # Errors
+    /// The first bad field.
+    pub fn validate(&self) -> Result<(), SupervisorConfigError> {
+        let pos = |x: f32| x.is_finite() && x > 0.0;
+        for j in 0..N {
+            if let Some(Some(r)) = self.position_limits.get(j) {
+                if !(r.min.is_finite() && r.max.is_finite() && r.min <= r.max) {
+                    return Err(SupervisorConfigError::PositionLimits(j));
+                }
+            }
+            if let Some(Some(v)) = self.speed_limits.get(j) {
+                if !pos(*v) {
+                    return Err(SupervisorConfigError::SpeedLimit(j));
+                }
+            }
+            if let Some(Some(v)) = self.torque_limits.get(j) {
+                if !pos(*v) {
+                    return Err(SupervisorConfigError::TorqueLimit(j));
+                }
+            }
+            if let Some(Some(v)) = self.following_error.get(j) {
+                if !pos(*v) {
+                    return Err(SupervisorConfigError::FollowingError(j));
+                }
+            }
+            if !self.stop_deceleration.get(j).is_some_and(|a| pos(*a)) {
+                return Err(SupervisorConfigError::StopDeceleration(j));
+            }
+        }
+        let times_ok = self.saturation_time.is_none_or(pos)
+            && self.setpoint_timeout.is_none_or(pos)
+            && pos(self.following_error_time)
+            && self.stop_hold.is_finite()
+            && self.stop_hold >= 0.0;
+        if !times_ok {
+            return Err(SupervisorConfigError::Time);
+        }
+        if self.limit_samples == 0 || self.sensor_failures == 0 || self.deadline_overruns == 0 {
+            return Err(SupervisorConfigError::Count);
+        }
+        Ok(())
+    }
+}
+
+/// Steps needed for a condition lasting `time` s at `period` s: at least 1.
+pub(crate) fn steps_for(time: f32, period: f32) -> u32 {
+    let n = libm::ceilf(time / period - 1e-4);
+    if n >= 1.0 {
+        n as u32
+    } else {
+        1
+    }
+}
+
+/// A consecutive-sample counter: trips when a condition has held `limit`
+/// steps in a row.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+struct Debounce {
+    count: u32,
+}
+
+impl Debounce {
+    /// Feeds one sample; true once the condition has held `limit` times.
+    fn feed(&mut self, condition: bool, limit: u32) -> bool {
+        if condition {
+            self.count = self.count.saturating_add(1);
+        } else {
+            self.count = 0;
+        }
+        self.count >= limit
+    }
+}
+
+/// What one control step measured and computed, as the supervisor sees it.
+#[derive(Clone, Copy, Debug)]
+pub struct Observation<'a, const N: usize> {
+    /// The sensor read of each joint failed this step, with its kind.
+    pub sensor_error: &'a [Option<SensorErrorKind>; N],
+    /// Measured (or, after a failed read, coasted) position, rad.
+    pub q: &'a [f32; N],
+    /// Estimated speed, rad/s.
+    pub qd: &'a [f32; N],
+    /// Reference position, rad; `None` while not tracking (torque off).
+    pub q_ref: Option<&'a [f32; N]>,
+    /// Every number of the reference and the torque command is finite.
+    pub command_finite: bool,
+    /// Saturation per joint (drive report of the previous step, or clamp of this one).
+    pub saturated: &'a [bool; N],
+    /// Streaming set-points, and this many steps since the last one.
+    pub setpoint_age: Option<u32>,
+    /// Duration of the previous step, caller's ticks.
+    pub elapsed_ticks: u32,
+}
+
+/// Per-step fault detection with latching; see the module docs.
+#[derive(Clone, Debug)]
+pub struct Supervisor<const N: usize> {
+    config: SupervisorConfig<N>,
+    saturation_steps: u32,
+    following_steps: u32,
+    setpoint_steps: u32,
+    sensor: [Debounce; N],
+    position: [Debounce; N],
+    speed: [Debounce; N],
+    saturation: [Debounce; N],
+    following: [Debounce; N],
+    deadline: Debounce,
+    latched: FaultSet,
+    active: FaultSet,
+    first: Option<Fault>,
+}
+
+impl<const N: usize> Supervisor<N> {
+    /// Validates `config` for control period `period` (s).
+    ///
+    /// # Errors
+    /// See [`SupervisorConfig::validate`]; a bad period is
+    /// [`SupervisorConfigError::Time`].
+    pub fn new(config: SupervisorConfig<N>, period: f32) -> Result<Self, SupervisorConfigError> {
+        config.validate()?;
+        if !(period.is_finite() && period > 0.0) {
+            return Err(SupervisorConfigError::Time);
+        }
+        let d = [Debounce::default(); N];
+        Ok(Self {
+            saturation_steps: config
+                .saturation_time
+                .map_or(u32::MAX, |t| steps_for(t, period)),
+            following_steps: steps_for(config.following_error_time, period),
+            setpoint_steps: config
+                .setpoint_timeout
+                .map_or(u32::MAX, |t| steps_for(t, period)),
+            config,
+            sensor: d,
+            position: d,
+            speed: d,
+            saturation: d,
+            following: d,
+            deadline: Debounce::default(),
+            latched: FaultSet::EMPTY,
+            active: FaultSet::EMPTY,
+            first: None,
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &SupervisorConfig<N> {
+        &self.config
+    }
+
+    /// Every fault latched since the last reset.
+    pub fn faults(&self) -> FaultSet {
+        self.latched
+    }
+
+    /// The first fault latched since the last reset.
+    pub fn first_fault(&self) -> Option<Fault> {
+        self.first
+    }
+
+    /// Conditions present at the last check (tripped or still debouncing).
+    pub fn active_conditions(&self) -> FaultSet {
+        self.active
+    }
+
+    /// Latches `fault` (kept as the first if none yet); returns its reaction.
+    pub fn latch(&mut self, fault: Fault) -> Reaction {
+        #[cfg(feature = "defmt")]
+        defmt::warn!("fault latched: {}", fault);
+        self.latched.insert(fault.kind);
+        self.active.insert(fault.kind);
+        if self.first.is_none() {
+            self.first = Some(fault);
+        }
+        self.config.reactions.of(fault.kind)
+    }
+
+    /// Runs every check on one step; returns the most severe newly tripped
+    /// fault and its reaction (torque off beats controlled stop).
+    pub fn check(&mut self, obs: &Observation<'_, N>) -> Option<(Fault, Reaction)> {
+        let mut active = FaultSet::EMPTY;
+        let mut worst: Option<(Fault, Reaction)> = None;
+        let mut trip = |s: &mut Self, fault: Fault, active: &mut FaultSet| {
+            active.insert(fault.kind);
+            let new = !s.latched.contains(fault.kind);
+            let reaction = s.config.reactions.of(fault.kind);
+            if new {
+                let _ = s.latch(fault);
+                let replace = match worst {
+                    None => true,
+                    Some((_, r)) => {
+                        r == Reaction::ControlledStop && reaction == Reaction::TorqueOff
+                    }
+                };
+                if replace {
+                    worst = Some((fault, reaction));
+                }
+            }
+        };
+        let c = self.config;
+        let limit_samples = u32::from(c.limit_samples);
+        for j in 0..N {
+            let joint = Some(j as u8);
+            let fault = |kind| Fault {
+                kind,
+                joint,
+                sensor_error: None,
+            };
+            let err = obs.sensor_error.get(j).copied().flatten();
+            let q = obs.q.get(j).copied().unwrap_or(f32::NAN);
+            let qd = obs.qd.get(j).copied().unwrap_or(f32::NAN);
+
+            if let Some(d) = self.sensor.get_mut(j) {
+                if d.feed(err.is_some(), u32::from(c.sensor_failures)) {
+                    trip(
+                        self,
+                        Fault {
+                            sensor_error: err,
+                            ..fault(FaultKind::Sensor)
+                        },
+                        &mut active,
+                    );
+                } else if err.is_some() {
+                    active.insert(FaultKind::Sensor);
+                }
+            }
+            if !(q.is_finite() && qd.is_finite()) {
+                trip(self, fault(FaultKind::NonFinite), &mut active);
+            }
+            if let Some(Some(r)) = c.position_limits.get(j) {
+                let out = !(q >= r.min && q <= r.max);
+                if self
+                    .position
+                    .get_mut(j)
+                    .is_some_and(|d| d.feed(out, limit_samples))
+                {
+                    trip(self, fault(FaultKind::PositionLimit), &mut active);
+                } else if out {
+                    active.insert(FaultKind::PositionLimit);
+                }
+            }
+            if let Some(Some(v)) = c.speed_limits.get(j) {
+                let out = !(qd.abs() <= *v);
+                if self
+                    .speed
+                    .get_mut(j)
+                    .is_some_and(|d| d.feed(out, limit_samples))
+                {
+                    trip(self, fault(FaultKind::Overspeed), &mut active);
+                } else if out {
+                    active.insert(FaultKind::Overspeed);
+                }
+            }
+            let sat = obs.saturated.get(j).copied().unwrap_or(false) && obs.q_ref.is_some();
+            let steps = self.saturation_steps;
+            if self
+                .saturation
+                .get_mut(j)
+                .is_some_and(|d| d.feed(sat, steps))
+            {
+                trip(self, fault(FaultKind::TorqueSaturation), &mut active);
+            }
+            let bound = c.following_error.get(j).copied().flatten();
+            let off = match (obs.q_ref, bound) {
+                (Some(r), Some(b)) => !((r.get(j).copied().unwrap_or(f32::NAN) - q).abs() <= b),
+                _ => false,
+            };
+            let steps = self.following_steps;
+            if self
+                .following
+                .get_mut(j)
+                .is_some_and(|d| d.feed(off, steps))
+            {
+                trip(self, fault(FaultKind::FollowingError), &mut active);
+            }
+        }
+        let global = |kind| Fault {
+            kind,
+            joint: None,
+            sensor_error: None,
+        };
+        if obs.q_ref.is_some() && !obs.command_finite {
+            trip(self, global(FaultKind::NonFinite), &mut active);
+        }
+        if obs
+            .setpoint_age
+            .is_some_and(|age| age >= self.setpoint_steps)
+        {
+            trip(self, global(FaultKind::SetpointTimeout), &mut active);
+        }
+        let over = c.deadline_ticks.is_some_and(|d| obs.elapsed_ticks > d);
+        if self.deadline.feed(over, u32::from(c.deadline_overruns)) {
+            trip(self, global(FaultKind::DeadlineOverrun), &mut active);
+        } else if over {
+            active.insert(FaultKind::DeadlineOverrun);
+        }
+        self.active = active;
+        worst
+    }
+
+    /// Clears the latches if no condition is present.
+    ///
+    /// # Errors
+    /// The conditions still present; nothing is cleared.
+    pub fn reset(&mut self) -> Result<(), FaultSet> {
+        if !self.active.is_empty() {
+            return Err(self.active);
+        }
+        self.latched = FaultSet::EMPTY;
+        self.first = None;
+        let d = [Debounce::default(); N];
+        self.sensor = d;
+        self.position = d;
+        self.speed = d;
+        self.saturation = d;
+        self.following = d;
+        self.deadline = Debounce::default();
+        Ok(())
+    }
+}

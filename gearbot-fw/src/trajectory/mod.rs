@@ -1,0 +1,8 @@
+//! Joint trajectories: polynomial point-to-point moves and their queue.
+//! Cartesian end points go through [`crate::ik`] first.
+
+mod poly;
+mod queue;
+
+pub use poly::{Blend, JointMove, Profile, Reference};
+pub use queue::{PushError, SegmentQueue};

@@ -1,0 +1,136 @@
+//! Point-to-point polynomial blends.
+
+/// The shape of a point-to-point move.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum Profile {
+    /// Quintic `s = 10τ³ − 15τ⁴ + 6τ⁵`: zero speed and acceleration at both
+    /// ends. Peak `ds/dτ = 1.875`, peak `|d²s/dτ²| = 5.774`.
+    Quintic,
+    /// Seventh order `s = 35τ⁴ − 84τ⁵ + 70τ⁶ − 20τ⁷`: zero speed,
+    /// acceleration *and jerk* at both ends. Peak `ds/dτ = 2.1875`, peak
+    /// `|d²s/dτ²| = 7.513`.
+    ZeroJerk,
+}
+
+/// A blend and its first two derivatives with respect to normalized time
+/// `τ = t / T`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Blend {
+    /// `s(τ)`, 0 … 1.
+    pub s: f32,
+    /// `ds/dτ`.
+    pub ds: f32,
+    /// `d²s/dτ²`.
+    pub dds: f32,
+}
+
+impl Profile {
+    /// `s`, `ds/dτ`, `d²s/dτ²` at `tau`, clamped to `[0, 1]` (NaN gives 0).
+    /// Horner form: 7 multiply-adds for the quintic, 11 for the seventh order.
+    pub fn blend(self, tau: f32) -> Blend {
+        let t = if tau > 0.0 { tau.min(1.0) } else { 0.0 };
+        match self {
+            Profile::Quintic => {
+                let t2 = t * t;
+                Blend {
+                    s: t2 * t * (10.0 + t * (-15.0 + t * 6.0)),
+                    ds: t2 * (30.0 + t * (-60.0 + t * 30.0)),
+                    dds: t * (60.0 + t * (-180.0 + t * 120.0)),
+                }
+            }
+            Profile::ZeroJerk => {
+                let t2 = t * t;
+                let t3 = t2 * t;
+                Blend {
+                    s: t3 * t * (35.0 + t * (-84.0 + t * (70.0 + t * -20.0))),
+                    ds: t3 * (140.0 + t * (-420.0 + t * (420.0 + t * -140.0))),
+                    dds: t2 * (420.0 + t * (-1680.0 + t * (2100.0 + t * -840.0))),
+                }
+            }
+        }
+    }
+
+    /// Third derivative `d³s/dτ³` (zero at both ends for [`Profile::ZeroJerk`]).
+    pub fn jerk(self, tau: f32) -> f32 {
+        let t = if tau > 0.0 { tau.min(1.0) } else { 0.0 };
+        match self {
+            Profile::Quintic => 60.0 + t * (-360.0 + t * 360.0),
+            Profile::ZeroJerk => t * (840.0 + t * (-5040.0 + t * (8400.0 + t * -4200.0))),
+        }
+    }
+}
+
+/// A joint-space reference: position, speed, acceleration per joint.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Reference<const N: usize> {
+    /// Position, rad (m).
+    pub q: [f32; N],
+    /// Speed, rad/s (m/s).
+    pub qd: [f32; N],
+    /// Acceleration, rad/s² (m/s²).
+    pub qdd: [f32; N],
+}
+
+impl<const N: usize> Reference<N> {
+    /// At rest at `q`.
+    pub fn hold(q: [f32; N]) -> Self {
+        Self {
+            q,
+            qd: [0.0; N],
+            qdd: [0.0; N],
+        }
+    }
+
+    /// Every number is finite.
+    pub fn is_finite(&self) -> bool {
+        self.q
+            .iter()
+            .chain(self.qd.iter())
+            .chain(self.qdd.iter())
+            .all(|x| x.is_finite())
+    }
+}
+
+/// A point-to-point joint move to `target` in `duration`, starting wherever
+/// the previous reference ended.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct JointMove<const N: usize> {
+    /// End position per joint, rad (m).
+    pub target: [f32; N],
+    /// Duration, s (> 0, finite).
+    pub duration: f32,
+    /// Blend.
+    pub profile: Profile,
+}
+
+impl<const N: usize> JointMove<N> {
+    /// Finite target, finite positive duration.
+    pub fn is_valid(&self) -> bool {
+        self.duration.is_finite()
+            && self.duration > 0.0
+            && self.target.iter().all(|x| x.is_finite())
+    }
+
+    /// The reference at time `t` (s, clamped to `[0, duration]`) of this move
+    /// started at `start`.
+    pub fn sample(&self, start: &[f32; N], t: f32) -> Reference<N> {
+        let inv_t = 1.0 / self.duration;
+        let b = self.profile.blend(t * inv_t);
+        let mut r = Reference::hold(*start);
+        for (((q, qd), qdd), (&s, &e)) in
+            r.q.iter_mut()
+                .zip(r.qd.iter_mut())
+                .zip(r.qdd.iter_mut())
+                .zip(start.iter().zip(self.target.iter()))
+        {
+            let d = e - s;
+            *q = s + d * b.s;
+            *qd = d * b.ds * inv_t;
+            *qdd = d * b.dds * inv_t * inv_t;
+        }
+        r
+    }
+}
