@@ -43,8 +43,12 @@ impl core::error::Error for DynamicsError {}
 /// `M` from [`crba`](super::crba) with the full rotor terms, `b` from
 /// [`nonlinear_effects`](super::nonlinear_effects), friction per `coulomb`
 /// (use [`CoulombModel::Smooth`] for simulation). Load-dependent friction
-/// depends on the reaction forces, which depend on `qdd`; it is evaluated at
-/// the reactions of the `qdd = 0` pass and refined once at the solved `qdd`.
+/// depends on the reaction forces, which depend on `qdd`: it is solved by
+/// fixed-point iteration (friction at the reactions of the previous `qdd`,
+/// starting from `qdd = 0`) until `qdd` changes by less than `64 ε` relative,
+/// at most 12 passes. Each pass shrinks the error by
+/// the friction's sensitivity to `qdd` (`c (d/2) |∂F_l/∂qdd| |M⁻¹|`, well
+/// below 0.1 for real bearings), so a few passes reach working precision.
 /// The solve is an in-place Cholesky factorization: no allocation.
 ///
 /// # Errors
@@ -82,12 +86,13 @@ pub fn forward_dynamics<'d, T: Real, const N: usize>(
     cholesky_in_place(&mut data.factor)
         .map_err(|joint| DynamicsError::SingularMassMatrix { joint })?;
     let passes = if model.has_load_friction && coulomb != CoulombModel::Off {
-        2
+        LOAD_FRICTION_PASSES
     } else {
         1
     };
     let mut qdd = [T::ZERO; N];
     for _ in 0..passes {
+        let previous = qdd;
         rnea(model, data, q, qd, &qdd);
         add_friction(model, data, qd, coulomb);
         // The pass at `qdd` returned M qdd + b + τ_f; remove M qdd to keep b + τ_f.
@@ -97,10 +102,22 @@ pub fn forward_dynamics<'d, T: Real, const N: usize>(
         }
         qdd = data.rhs;
         cholesky_solve(&data.factor, &mut qdd);
+        let (mut change, mut size) = (T::ZERO, T::ONE);
+        for i in 0..N {
+            change = change.max((qdd[i] - previous[i]).abs());
+            size = size.max(qdd[i].abs());
+        }
+        if !(change > T::from_f64(64.0) * T::EPSILON * size) {
+            break;
+        }
     }
     data.qdd = qdd;
     Ok(&data.qdd)
 }
+
+/// The most fixed-point passes [`forward_dynamics`] makes for load-dependent
+/// friction (each pass is one RNEA).
+const LOAD_FRICTION_PASSES: usize = 12;
 
 /// `L Lᵀ x` from the factor stored in the lower triangle.
 fn mul_lower_cholesky_product<T: Real, const N: usize>(l: &[[T; N]; N], x: &[T; N]) -> [T; N] {
