@@ -1,0 +1,222 @@
+//! Multi-turn tracking, the joint encoder and the speed observer.
+
+use gearbot_fw::hal::{JointSensor, MotorEncoder, SensorErrorKind};
+use gearbot_fw::sensing::{
+    signed_difference, wrap_pi, JointEncoder, JointEncoderConfig, JointEncoderConfigError,
+    MultiTurn, ObserverConfig, TrackingObserver,
+};
+
+/// A simulated 14-bit absolute encoder on a motor turning at a set speed.
+struct SimEncoder {
+    counts: i64,
+    per_read: i64,
+    fail_next: bool,
+}
+impl MotorEncoder for SimEncoder {
+    type Error = SensorErrorKind;
+    fn raw_bits(&self) -> u32 {
+        14
+    }
+    fn read_raw(&mut self) -> Result<u32, SensorErrorKind> {
+        self.counts += self.per_read;
+        if std::mem::take(&mut self.fail_next) {
+            return Err(SensorErrorKind::Parity);
+        }
+        Ok(self.counts.rem_euclid(1 << 14) as u32)
+    }
+}
+
+fn observer(bandwidth: f32) -> ObserverConfig {
+    ObserverConfig {
+        bandwidth,
+        damping: 1.0,
+        period: 1e-3,
+    }
+}
+
+#[test]
+fn signed_difference_all_widths() {
+    for bits in [1u32, 8, 14, 16, 24, 32] {
+        let m: u64 = 1 << bits;
+        let half = (m / 2) as i64;
+        for &(old, d) in &[
+            (0u64, 1i64),
+            (m - 1, 1),
+            (3, -5),
+            (m / 2, half - 1),
+            (7, -half),
+        ] {
+            if d >= half || d < -half {
+                continue; // not representable in this width
+            }
+            let new = ((old as i64 + d).rem_euclid(m as i64)) as u32;
+            assert_eq!(
+                i64::from(signed_difference(old as u32, new, bits)),
+                d,
+                "bits {bits}"
+            );
+        }
+    }
+}
+
+#[test]
+fn multiturn_keeps_integer_counts_over_many_turns() {
+    let mut mt = MultiTurn::new(14);
+    let mut truth: i64 = 100;
+    mt.update(100);
+    // 1 million steps of +3000 counts: ~183 000 turns.
+    for _ in 0..1_000_000 {
+        truth += 3000;
+        mt.update(truth.rem_euclid(1 << 14) as u32);
+    }
+    assert_eq!(mt.counts(), truth);
+}
+
+#[test]
+fn joint_encoder_resolution_does_not_degrade_after_many_turns() {
+    // Gear ratio 100, 2^14 counts per motor turn.
+    let cfg = JointEncoderConfig {
+        counts_per_motor_rev: 1 << 14,
+        gear_ratio: 100.0,
+        zero_offset: 0,
+        observer: observer(300.0),
+    };
+    let mut enc = JointEncoder::new(
+        SimEncoder {
+            counts: 0,
+            per_read: 4000,
+            fail_next: false,
+        },
+        cfg,
+    )
+    .unwrap();
+    let per_count = std::f64::consts::TAU / (16384.0 * 100.0);
+    let mut last = 0.0;
+    // 200 000 motor turns, then one count further.
+    for _ in 0..819_200 {
+        last = enc.read().unwrap().position;
+    }
+    let truth = enc.counts() as f64 * per_count;
+    assert!(((last as f64) - truth).abs() <= truth.abs() * 1e-7);
+    // Around the new zero the full resolution is back: one count is visible.
+    enc.set_zero_here();
+    enc.encoder().per_read = 1;
+    let q = enc.read().unwrap().position as f64;
+    assert!((q - per_count).abs() < per_count * 1e-5, "{q}");
+}
+
+#[test]
+fn joint_encoder_speed_and_coasting() {
+    let cfg = JointEncoderConfig {
+        counts_per_motor_rev: 1 << 14,
+        gear_ratio: -2.0,
+        zero_offset: 0,
+        observer: observer(300.0),
+    };
+    let mut enc = JointEncoder::new(
+        SimEncoder {
+            counts: 5,
+            per_read: 37,
+            fail_next: false,
+        },
+        cfg,
+    )
+    .unwrap();
+    // 37 counts per ms = 37 000 counts/s; joint speed 37000 · 2π / (−2 · 16384).
+    let truth = 37_000.0 * std::f32::consts::TAU / (-2.0 * 16384.0);
+    let mut v = 0.0;
+    for _ in 0..200 {
+        v = enc.read().unwrap().velocity;
+    }
+    assert!((v - truth).abs() < 1e-3 * truth.abs(), "{v} vs {truth}");
+    // One failed read is reported and the next read is still right.
+    enc.encoder().fail_next = true;
+    assert_eq!(enc.read().unwrap_err(), SensorErrorKind::Parity);
+    let s = enc.read().unwrap();
+    assert!((s.velocity - truth).abs() < 1e-2 * truth.abs());
+}
+
+#[test]
+fn observer_tracks_ramp_and_rejects_bad_configs() {
+    let mut o = TrackingObserver::new(observer(200.0)).unwrap();
+    // Constant 1e6 counts/s starting at a huge offset: the fixed-point
+    // state keeps full resolution at 2^40 counts.
+    let base: i64 = 1 << 40;
+    for k in 0..500i64 {
+        o.update(base + k * 1000);
+    }
+    assert!((o.velocity() - 1.0e6).abs() < 1.0, "{}", o.velocity());
+    // Unstable discrete loop (ω T = 1), NaN and negative settings are refused.
+    assert!(TrackingObserver::new(observer(1000.0)).is_err());
+    assert!(TrackingObserver::new(observer(f32::NAN)).is_err());
+    assert!(TrackingObserver::new(ObserverConfig {
+        damping: -1.0,
+        ..observer(100.0)
+    })
+    .is_err());
+    // Bandwidth is what it says: the step response's rise matches ω_n.
+    let mut slow = TrackingObserver::new(observer(50.0)).unwrap();
+    let mut fast = TrackingObserver::new(observer(300.0)).unwrap();
+    slow.update(0);
+    fast.update(0);
+    for _ in 0..5 {
+        slow.update(1000);
+        fast.update(1000);
+    }
+    assert!(fast.velocity() > 3.0 * slow.velocity());
+}
+
+#[test]
+fn joint_encoder_config_is_validated() {
+    let mk = |c: JointEncoderConfig| {
+        JointEncoder::new(
+            SimEncoder {
+                counts: 0,
+                per_read: 0,
+                fail_next: false,
+            },
+            c,
+        )
+        .err()
+    };
+    let good = JointEncoderConfig {
+        counts_per_motor_rev: 4096,
+        gear_ratio: 2.0,
+        zero_offset: 0,
+        observer: observer(100.0),
+    };
+    assert_eq!(mk(good), None);
+    assert_eq!(
+        mk(JointEncoderConfig {
+            counts_per_motor_rev: 0,
+            ..good
+        }),
+        Some(JointEncoderConfigError::CountsPerRev)
+    );
+    assert_eq!(
+        mk(JointEncoderConfig {
+            gear_ratio: f32::NAN,
+            ..good
+        }),
+        Some(JointEncoderConfigError::GearRatio)
+    );
+    assert!(matches!(
+        mk(JointEncoderConfig {
+            observer: observer(-1.0),
+            ..good
+        }),
+        Some(JointEncoderConfigError::Observer(_))
+    ));
+}
+
+#[test]
+fn wrap_pi_range() {
+    use std::f32::consts::PI;
+    for k in -50..50 {
+        let x = k as f32 * 0.7 + 0.1;
+        let w = wrap_pi(x);
+        assert!(w > -PI && w <= PI, "{x} -> {w}");
+        assert!((w.sin() - x.sin()).abs() < 1e-4 && (w.cos() - x.cos()).abs() < 1e-4);
+    }
+    assert!(wrap_pi(f32::NAN).is_nan());
+}
