@@ -48,7 +48,7 @@ pub fn gantry_spec<T: Real>() -> RobotSpec<T, 4> {
             // z2 = base x
             joint(JointKind::Prismatic, mdh(H, H, 0.0), 15.0),
             // z3 = base z
-            joint(JointKind::Revolute, mdh(H, 0.0, 0.0), 0.2),
+            joint(JointKind::Revolute, mdh(-H, 0.0, 0.0), 0.2),
             // z4 = base z
             joint(JointKind::Prismatic, mdh(0.0, 0.0, 0.0), 10.0),
         ],
