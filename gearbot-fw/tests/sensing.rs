@@ -3,7 +3,7 @@
 use gearbot_fw::hal::{JointSensor, MotorEncoder, SensorErrorKind};
 use gearbot_fw::sensing::{
     signed_difference, wrap_pi, JointEncoder, JointEncoderConfig, JointEncoderConfigError,
-    MultiTurn, ObserverConfig, TrackingObserver,
+    MultiTurn, ObserverConfig, SpeedOutput, TrackingObserver,
 };
 
 /// A simulated 14-bit absolute encoder on a motor turning at a set speed.
@@ -31,6 +31,7 @@ fn observer(bandwidth: f32) -> ObserverConfig {
         bandwidth,
         damping: 1.0,
         period: 1e-3,
+        output: SpeedOutput::Rate,
     }
 }
 

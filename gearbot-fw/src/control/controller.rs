@@ -264,6 +264,8 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
         }
         self.stop = None;
         self.source = Source::Queue;
+        // Moves queued before the fault are not played after it.
+        self.queue.clear(self.reference.q);
         self.resync = true;
         Ok(())
     }
@@ -387,7 +389,7 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
 
         // 2. Reference.
         if self.resync && self.state == SafetyState::Running {
-            self.queue.clear(q);
+            self.queue.rehold(q);
             self.source = Source::Queue;
             self.resync = false;
         }

@@ -121,7 +121,7 @@ impl<E: MotorEncoder> JointSensor for JointEncoder<E> {
                 })
             }
             Err(e) => {
-                self.observer.predict();
+                let _ = self.observer.predict();
                 Err(e)
             }
         }

@@ -6,7 +6,7 @@ mod observer;
 
 pub use joint_encoder::{JointEncoder, JointEncoderConfig, JointEncoderConfigError};
 pub use multiturn::{signed_difference, MultiTurn};
-pub use observer::{ObserverConfig, ObserverConfigError, TrackingObserver};
+pub use observer::{ObserverConfig, ObserverConfigError, SpeedOutput, TrackingObserver};
 
 /// Wraps an angle to `(−π, π]`, rad, for trigonometry on a joint that may
 /// have turned many times. Exact for the arguments a joint reaches (the

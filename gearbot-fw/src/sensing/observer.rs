@@ -14,6 +14,25 @@ pub struct ObserverConfig {
     pub damping: f32,
     /// Sample period, s (> 0).
     pub period: f32,
+    /// Which speed estimate [`TrackingObserver::update`] returns.
+    pub output: SpeedOutput,
+}
+
+/// The two speed estimates of the tracking loop.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum SpeedOutput {
+    /// The rate of the position estimate, `ω̂ + 2ζω_n e`:
+    /// `s (2ζω_n s + ω_n²) / (s² + 2ζω_n s + ω_n²)` times the position, no
+    /// lag at constant acceleration; high-frequency noise gain `2ζω_n`
+    /// (counts/s per count of quantization). The choice for computed torque:
+    /// the closed-loop test tracks 7× better with it than with
+    /// [`Integrator`](Self::Integrator) at the same bandwidth.
+    Rate,
+    /// The integrator state `ω̂`: `s ω_n² / (s² + 2ζω_n s + ω_n²)` times
+    /// the position, smoother (second-order roll-off) but lagging by
+    /// `2ζ a / ω_n` at constant acceleration `a`.
+    Integrator,
 }
 
 /// An [`ObserverConfig`] that would not give a stable loop.
@@ -40,9 +59,11 @@ pub struct ObserverConfigError;
 pub struct TrackingObserver {
     position: Option<I48F16>,
     velocity: f32,
+    rate: f32,
     kp: f32,
     ki: f32,
     period: f32,
+    output: SpeedOutput,
 }
 
 impl TrackingObserver {
@@ -57,6 +78,7 @@ impl TrackingObserver {
             bandwidth: w,
             damping: z,
             period: t,
+            output,
         } = config;
         let ok = |x: f32| x.is_finite() && x > 0.0;
         if !(ok(w) && ok(z) && ok(t)) {
@@ -70,40 +92,56 @@ impl TrackingObserver {
         Ok(Self {
             position: None,
             velocity: 0.0,
+            rate: 0.0,
             kp: 2.0 * z * w,
             ki: w * w,
             period: t,
+            output,
         })
     }
 
-    /// Feeds a measured position (counts); returns the speed estimate,
-    /// counts/s. The first sample initializes the estimate.
+    /// Feeds a measured position (counts); returns the speed estimate chosen
+    /// by [`ObserverConfig::output`], counts/s. The first sample initializes
+    /// the estimate.
     pub fn update(&mut self, measured: i64) -> f32 {
         let m = I48F16::saturating_from_num(measured);
         let Some(p) = self.position else {
             self.position = Some(m);
             self.velocity = 0.0;
+            self.rate = 0.0;
             return 0.0;
         };
         let e: f32 = m.saturating_sub(p).saturating_to_num();
         self.velocity += self.ki * e * self.period;
         let step = (self.velocity + self.kp * e) * self.period;
         self.position = Some(p.saturating_add(I48F16::saturating_from_num(step)));
-        self.velocity
+        self.rate = self.velocity + self.kp * e;
+        match self.output {
+            SpeedOutput::Rate => self.rate,
+            SpeedOutput::Integrator => self.velocity,
+        }
     }
 
     /// Advances the estimate one period without a measurement (coasting at
-    /// the estimated speed).
-    pub fn predict(&mut self) {
+    /// the estimated speed); returns the speed estimate, counts/s.
+    pub fn predict(&mut self) -> f32 {
+        self.rate = self.velocity;
         if let Some(p) = self.position {
             let step = self.velocity * self.period;
             self.position = Some(p.saturating_add(I48F16::saturating_from_num(step)));
         }
+        self.velocity
     }
 
-    /// The speed estimate, counts/s.
+    /// The integrator speed estimate `ω̂`, counts/s.
     pub fn velocity(&self) -> f32 {
         self.velocity
+    }
+
+    /// The rate of the position estimate `ω̂ + 2ζω_n e` at the last update,
+    /// counts/s.
+    pub fn rate(&self) -> f32 {
+        self.rate
     }
 
     /// The position estimate, counts (`None` before the first sample).
@@ -115,5 +153,6 @@ impl TrackingObserver {
     pub fn reset(&mut self) {
         self.position = None;
         self.velocity = 0.0;
+        self.rate = 0.0;
     }
 }

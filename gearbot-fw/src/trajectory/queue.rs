@@ -71,6 +71,13 @@ impl<const N: usize, const CAP: usize> SegmentQueue<N, CAP> {
         self.hold = hold;
     }
 
+    /// Abandons the playing move (keeping the waiting ones) and holds at
+    /// `hold`: the next move starts there.
+    pub fn rehold(&mut self, hold: [f32; N]) {
+        self.active = None;
+        self.hold = hold;
+    }
+
     /// The position held when no move plays.
     pub fn hold_position(&self) -> &[f32; N] {
         &self.hold
