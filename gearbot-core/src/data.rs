@@ -1,7 +1,7 @@
 //! Per-call workspace.
 
 use crate::model::RigidInertia;
-use crate::spatial::{Mat3, Vec3};
+use crate::spatial::{JointRotation, Mat3, PreRotation, Vec3};
 use crate::Real;
 
 /// Scratch and results of the algorithms for an `N`-joint model: the
@@ -18,6 +18,8 @@ use crate::Real;
 pub struct Data<T, const N: usize> {
     /// `parent_r_i`: rotation of joint frame i in its parent frame.
     pub(crate) rot: [Mat3<T>; N],
+    /// The same rotations in factored form, for Newton–Euler.
+    pub(crate) joint_rot: [JointRotation<T>; N],
     /// Origin of joint frame i in its parent frame, m.
     pub(crate) pos: [Vec3<T>; N],
     /// Angular velocity of link i, frame i, rad/s.
@@ -50,6 +52,7 @@ impl<T: Real, const N: usize> Data<T, N> {
         let z = Vec3::zero();
         Self {
             rot: [Mat3::identity(); N],
+            joint_rot: [JointRotation { pre: PreRotation::Identity, s: T::ZERO, c: T::ONE }; N],
             pos: [z; N],
             w: [z; N],
             dw: [z; N],

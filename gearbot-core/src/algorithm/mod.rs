@@ -18,7 +18,27 @@ pub use kinematics::{link_pose, tip_jacobian, tip_position};
 pub use rnea::{gravity_torques, inverse_dynamics, motor_torques, nonlinear_effects, rnea};
 
 use crate::model::JointKind;
+use crate::spatial::JointRotation;
 use crate::{Data, Model, Real};
+
+/// Factored joint rotations and origins for Newton–Euler: one sin/cos pair
+/// per revolute joint, the constant part applied in its classified form.
+#[inline]
+pub(crate) fn place_joints_factored<T: Real, const N: usize>(model: &Model<T, N>, data: &mut Data<T, N>, q: &[T; N]) {
+    for i in 0..N {
+        let b = &model.bodies[i];
+        let pre = &b.parent_x_joint;
+        let (s, c, pos) = match b.kind {
+            JointKind::Revolute => {
+                let (s, c) = (q[i] + b.angle_offset).sin_cos();
+                (s, c, pre.pos)
+            }
+            JointKind::Prismatic => (b.offset_sin_cos.0, b.offset_sin_cos.1, pre.pos + pre.rot.col(2).scale(q[i])),
+        };
+        data.joint_rot[i] = JointRotation { pre: b.pre_rotation, s, c };
+        data.pos[i] = pos;
+    }
+}
 
 /// Places every joint frame in its parent for configuration `q`: one
 /// sin/cos pair per revolute joint; the constant part was folded when the

@@ -1,6 +1,6 @@
 //! Recursive Newton–Euler inverse dynamics with rotor terms.
 
-use super::place_joints;
+use super::place_joints_factored;
 use crate::friction::{joint_friction, CoulombModel};
 use crate::model::JointKind;
 use crate::spatial::Vec3;
@@ -56,17 +56,17 @@ pub(crate) fn rnea_with_gravity<T: Real, const N: usize>(
     qdd: &[T; N],
     base_acc: Vec3<T>,
 ) {
-    place_joints(model, data, q);
+    place_joints_factored(model, data, q);
     let z = Vec3::unit_z();
     let mut w_p = Vec3::zero();
     let mut dw_p = Vec3::zero();
     let mut dv_p = base_acc;
     for i in 0..N {
-        let r = &data.rot[i];
+        let r = &data.joint_rot[i];
         let p = data.pos[i];
-        let w_r = r.tr_mul_vec(w_p);
-        let mut dw = r.tr_mul_vec(dw_p);
-        let mut dv = r.tr_mul_vec(dv_p + dw_p.cross(p) + w_p.cross(w_p.cross(p)));
+        let w_r = r.tr_mul(w_p);
+        let mut dw = r.tr_mul(dw_p);
+        let mut dv = r.tr_mul(dv_p + dw_p.cross(p) + w_p.cross(w_p.cross(p)));
         let w = match model.bodies[i].kind {
             JointKind::Revolute => {
                 dw += z.scale(qdd[i]) + w_r.cross_z().scale(qd[i]);
@@ -114,10 +114,10 @@ pub(crate) fn rnea_with_gravity<T: Real, const N: usize>(
             + inertia.h.cross(dv)
             + data.spin_moment[i];
         if i + 1 < N {
-            let r = &data.rot[i + 1];
-            let f_child = r.mul_vec(f_c);
+            let r = &data.joint_rot[i + 1];
+            let f_child = r.mul(f_c);
             f += f_child;
-            n += r.mul_vec(n_c) + data.pos[i + 1].cross(f_child);
+            n += r.mul(n_c) + data.pos[i + 1].cross(f_child);
         }
         data.joint_force[i] = f;
         data.joint_moment[i] = n;

@@ -12,7 +12,7 @@ pub use spec::{Geometry, JointKind, JointSpec, Limits, MassProperties, Payload, 
 
 use crate::actuator::{check_unit_axis_pub, MAX_ROTOR_ELEMENTS};
 use crate::friction::Friction;
-use crate::spatial::{Sym3, Transform, Vec3};
+use crate::spatial::{PreRotation, Sym3, Transform, Vec3};
 use crate::{Data, Real};
 
 /// The most distinct spin groups (carrier, axis) one joint drives.
@@ -29,6 +29,13 @@ pub struct Body<T> {
     /// Mass properties of the augmented link (link + welded drive parts +
     /// payload on the last link), about the joint-frame origin.
     pub inertia: RigidInertia<T>,
+    /// `parent_x_joint.rot = pre_rotation · Rz(angle_offset)`, classified
+    /// for the hot loops (see [`PreRotation`]).
+    pub pre_rotation: PreRotation<T>,
+    /// The joint-angle offset `θ` folded out of the rotation, rad.
+    pub angle_offset: T,
+    /// `(sin θ, cos θ)`.
+    pub offset_sin_cos: (T, T),
 }
 
 /// The spin terms of rotors driven by one joint that share a carrier and an
@@ -86,15 +93,24 @@ impl<T: Real, const N: usize> Model<T, N> {
             kind: JointKind::Revolute,
             parent_x_joint: Transform::identity(),
             inertia: RigidInertia::zero(),
+            pre_rotation: PreRotation::Identity,
+            angle_offset: T::ZERO,
+            offset_sin_cos: (T::ZERO, T::ONE),
         }; N];
         let mut prev_post = Transform::identity();
         for i in 0..N {
             let (pre, post) = spec.joints[i].geometry.split();
             let inertia = RigidInertia::from_link(&spec.links[i], Part::Link(i))?;
+            let parent_x_joint = prev_post.compose(&pre);
+            let tol = T::EPSILON * T::from_f64(64.0);
+            let (pre_rotation, angle_offset) = PreRotation::classify(&parent_x_joint.rot, tol);
             bodies[i] = Body {
                 kind: spec.joints[i].kind,
-                parent_x_joint: prev_post.compose(&pre),
+                parent_x_joint,
                 inertia: inertia.transformed(&post),
+                pre_rotation,
+                angle_offset,
+                offset_sin_cos: angle_offset.sin_cos(),
             };
             joint_x_link[i] = post;
             prev_post = post;

@@ -5,10 +5,12 @@
 //! vectors: it is the form PHYSICS.md states the rotor terms in, and on a
 //! scalar FPU it costs fewer operations than 6×6 spatial algebra.
 
+mod joint_rotation;
 mod mat3;
 mod sym3;
 mod vec3;
 
+pub use joint_rotation::{JointRotation, PreRotation};
 pub use mat3::Mat3;
 pub use sym3::Sym3;
 pub use vec3::Vec3;
