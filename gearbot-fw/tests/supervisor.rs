@@ -1,0 +1,491 @@
+//! The safety supervisor: every fault injected, detected within its stated
+//! time, latched, ending in its stated reaction; and for each, a paired case
+//! that does not trip on normal operation or a single-sample spike.
+
+use gearbot_core::model::Range;
+use gearbot_core::presets::planar_2r;
+use gearbot_fw::control::{CommandError, ConfigError};
+use gearbot_fw::hal::{
+    ActuatorErrorKind, Applied, JointActuator, JointSensor, JointState, Saturation, SensorErrorKind,
+};
+use gearbot_fw::supervisor::{FaultKind, Reaction, SupervisorConfig, SupervisorConfigError};
+use gearbot_fw::trajectory::Reference;
+use gearbot_fw::{Controller, ControllerConfig, SafetyState, StepStatus};
+
+const T: f32 = 1e-3;
+const HOME: [f32; 2] = [0.1, 0.2];
+
+#[derive(Default)]
+struct MockSensor {
+    state: JointState,
+    fail: Option<SensorErrorKind>,
+}
+impl JointSensor for MockSensor {
+    type Error = SensorErrorKind;
+    fn read(&mut self) -> Result<JointState, SensorErrorKind> {
+        match self.fail {
+            Some(e) => Err(e),
+            None => Ok(self.state),
+        }
+    }
+}
+
+#[derive(Default)]
+struct MockDrive {
+    tau: f32,
+    enabled: bool,
+    saturate: bool,
+    fail: bool,
+}
+impl JointActuator for MockDrive {
+    type Error = ActuatorErrorKind;
+    fn set_torque(&mut self, tau: f32, _qd: f32) -> Result<Applied, ActuatorErrorKind> {
+        if self.fail {
+            return Err(ActuatorErrorKind::Pwm);
+        }
+        self.tau = tau;
+        self.enabled = true;
+        Ok(Applied {
+            torque: tau,
+            saturation: Saturation {
+                current: self.saturate,
+                voltage: false,
+            },
+        })
+    }
+    fn disable(&mut self) -> Result<(), ActuatorErrorKind> {
+        self.tau = 0.0;
+        self.enabled = false;
+        Ok(())
+    }
+}
+
+struct Rig {
+    ctl: Controller<2>,
+    sensors: [MockSensor; 2],
+    drives: [MockDrive; 2],
+    elapsed: u32,
+}
+
+fn config() -> ControllerConfig<2> {
+    let mut c = ControllerConfig::computed_torque(planar_2r::<f32>(3).unwrap(), T, 30.0);
+    c.supervisor.setpoint_timeout = Some(0.02);
+    c.supervisor.deadline_ticks = Some(1000);
+    c
+}
+
+impl Rig {
+    fn new() -> Self {
+        Self::with(config())
+    }
+    fn with(c: ControllerConfig<2>) -> Self {
+        let mut ctl = Controller::new(c).unwrap();
+        ctl.arm().unwrap();
+        let sensors = HOME.map(|q| MockSensor {
+            state: JointState {
+                position: q,
+                velocity: 0.0,
+            },
+            fail: None,
+        });
+        let mut rig = Self {
+            ctl,
+            sensors,
+            drives: Default::default(),
+            elapsed: 100,
+        };
+        // Normal operation first: holding still trips nothing.
+        for _ in 0..100 {
+            let s = rig.step();
+            assert_eq!(s.state, SafetyState::Running);
+            assert!(s.faults.is_empty());
+        }
+        assert!(rig.drives.iter().all(|d| d.enabled));
+        rig
+    }
+    fn step(&mut self) -> StepStatus<2> {
+        self.ctl
+            .step(&mut self.sensors, &mut self.drives, self.elapsed)
+    }
+    /// Steps until a fault trips (at most `max` steps); returns the number
+    /// of steps taken including the tripping one, and its status.
+    fn steps_to_trip(
+        &mut self,
+        max: u32,
+        mut before: impl FnMut(&mut Self),
+    ) -> (u32, StepStatus<2>) {
+        for k in 1..=max {
+            before(self);
+            let s = self.step();
+            if s.tripped.is_some() {
+                return (k, s);
+            }
+        }
+        panic!("no trip within {max} steps");
+    }
+    /// Runs `n` steps without a trip.
+    fn no_trip(&mut self, n: u32, mut before: impl FnMut(&mut Self, u32)) {
+        for k in 0..n {
+            before(self, k);
+            let s = self.step();
+            assert!(
+                s.tripped.is_none() && s.faults.is_empty(),
+                "tripped at {k}: {s:?}"
+            );
+            assert_eq!(s.state, SafetyState::Running);
+        }
+    }
+    fn torque_off(&self) -> bool {
+        self.ctl.state() == SafetyState::TorqueOff
+            && self.drives.iter().all(|d| !d.enabled && d.tau == 0.0)
+    }
+    /// After a controlled stop from rest: torque off after `stop_hold` (50 ms).
+    fn finish_stop(&mut self) {
+        assert_eq!(self.ctl.state(), SafetyState::Stopping);
+        assert!(
+            self.drives.iter().all(|d| d.enabled),
+            "still driven while stopping"
+        );
+        let mut n = 0;
+        while self.ctl.state() == SafetyState::Stopping {
+            self.step();
+            n += 1;
+            assert!(n <= 51, "stop took too long");
+        }
+        assert!(self.torque_off());
+    }
+}
+
+#[test]
+fn sensor_failures_trip_after_n_consecutive_and_latch() {
+    let mut rig = Rig::new();
+    // Paired: one bad sample, and two in a row, do not trip (3 are needed).
+    rig.no_trip(1, |r, _| r.sensors[1].fail = Some(SensorErrorKind::Parity));
+    rig.no_trip(5, |r, _| r.sensors[1].fail = None);
+    rig.no_trip(2, |r, _| {
+        r.sensors[1].fail = Some(SensorErrorKind::ErrorFlag)
+    });
+    rig.no_trip(5, |r, _| r.sensors[1].fail = None);
+    // Three in a row: trips on the third, torque off at once.
+    let (n, s) = rig.steps_to_trip(10, |r| r.sensors[1].fail = Some(SensorErrorKind::Bus));
+    assert_eq!(n, 3);
+    let f = s.tripped.unwrap();
+    assert_eq!(
+        (f.kind, f.joint, f.sensor_error),
+        (FaultKind::Sensor, Some(1), Some(SensorErrorKind::Bus))
+    );
+    assert!(rig.torque_off());
+    // Reset refused while the sensor still fails; latched after it recovers.
+    assert!(
+        matches!(rig.ctl.reset(), Err(CommandError::ConditionPersists(f)) if f.contains(FaultKind::Sensor))
+    );
+    rig.sensors[1].fail = None;
+    rig.step();
+    assert!(rig.torque_off() && rig.ctl.supervisor().faults().contains(FaultKind::Sensor));
+    assert!(matches!(rig.ctl.arm(), Err(CommandError::Faulted(_))));
+    rig.ctl.reset().unwrap();
+    assert_eq!(rig.ctl.state(), SafetyState::Disarmed);
+    rig.ctl.arm().unwrap();
+    rig.no_trip(10, |_, _| {});
+    assert!(rig.drives.iter().all(|d| d.enabled));
+}
+
+#[test]
+fn stale_readings_count_as_sensor_failures() {
+    let mut rig = Rig::new();
+    rig.no_trip(1, |r, _| r.sensors[0].fail = Some(SensorErrorKind::Stale));
+    rig.no_trip(1, |r, _| r.sensors[0].fail = None);
+    let (n, s) = rig.steps_to_trip(10, |r| r.sensors[0].fail = Some(SensorErrorKind::Stale));
+    assert_eq!(n, 3);
+    assert_eq!(
+        s.tripped.unwrap().sensor_error,
+        Some(SensorErrorKind::Stale)
+    );
+    assert!(rig.torque_off());
+}
+
+#[test]
+fn non_finite_state_trips_in_the_same_step() {
+    let mut rig = Rig::new();
+    // Paired: `Rig::new` ran 100 normal steps without a trip.
+    let (n, s) = rig.steps_to_trip(5, |r| r.sensors[0].state.velocity = f32::NAN);
+    assert_eq!(n, 1);
+    assert_eq!(s.tripped.unwrap().kind, FaultKind::NonFinite);
+    assert!(rig.torque_off());
+    let mut rig = Rig::new();
+    let (n, _) = rig.steps_to_trip(5, |r| r.sensors[1].state.position = f32::INFINITY);
+    assert_eq!(n, 1);
+    assert!(rig.torque_off());
+    assert!(
+        rig.ctl.reset().is_err(),
+        "refused while the state is still non-finite"
+    );
+}
+
+#[test]
+fn position_limit_trips_after_limit_samples_with_controlled_stop() {
+    let mut rig = Rig::new();
+    // Paired: a one-sample spike beyond the limit (3 rad) does not trip.
+    rig.no_trip(1, |r, _| r.sensors[0].state.position = 3.2);
+    rig.no_trip(10, |r, _| r.sensors[0].state.position = HOME[0]);
+    let (n, s) = rig.steps_to_trip(10, |r| r.sensors[0].state.position = 3.2);
+    assert_eq!(n, 3);
+    assert_eq!(s.tripped.unwrap().kind, FaultKind::PositionLimit);
+    assert_eq!(s.state, SafetyState::Stopping);
+    assert!(rig.ctl.reset().is_err(), "no reset during a stop");
+    rig.finish_stop();
+    assert!(rig.ctl.reset().is_err(), "refused while beyond the limit");
+    rig.sensors[0].state.position = 2.9;
+    rig.step();
+    rig.ctl.reset().unwrap();
+}
+
+#[test]
+fn overspeed_trips_after_limit_samples_with_controlled_stop() {
+    let mut rig = Rig::new();
+    rig.no_trip(1, |r, _| r.sensors[1].state.velocity = -7.0); // limit 6 rad/s
+    rig.no_trip(2, |r, _| r.sensors[1].state.velocity = 5.9);
+    let (n, s) = rig.steps_to_trip(10, |r| r.sensors[1].state.velocity = -7.0);
+    assert_eq!(n, 3);
+    let f = s.tripped.unwrap();
+    assert_eq!((f.kind, f.joint), (FaultKind::Overspeed, Some(1)));
+    rig.sensors[1].state.velocity = 0.0;
+    rig.finish_stop();
+    assert!(rig.ctl.supervisor().faults().contains(FaultKind::Overspeed));
+}
+
+#[test]
+fn sustained_torque_saturation_trips_after_saturation_time() {
+    let mut rig = Rig::new();
+    // Paired: 49 ms of saturation is tolerated (50 ms configured).
+    rig.no_trip(49, |r, _| r.drives[0].saturate = true);
+    rig.no_trip(5, |r, _| r.drives[0].saturate = false);
+    rig.drives[0].saturate = true;
+    // The drive's report of step k is checked in step k + 1: trips on the
+    // 51st step, 50 ms after the first saturated command.
+    let (n, s) = rig.steps_to_trip(100, |_| {});
+    assert_eq!(n, 51);
+    assert_eq!(s.tripped.unwrap().kind, FaultKind::TorqueSaturation);
+    assert!(rig.torque_off());
+}
+
+#[test]
+fn torque_command_beyond_the_joint_limit_is_clamped_and_counts_as_saturation() {
+    let mut c = config();
+    c.supervisor.torque_limits = [Some(10.0); 2]; // gravity needs ~230 N·m
+    c.supervisor.saturation_time = Some(0.01);
+    let mut ctl: Controller<2> = Controller::new(c).unwrap();
+    ctl.arm().unwrap();
+    let mut sensors = HOME.map(|q| MockSensor {
+        state: JointState {
+            position: q,
+            velocity: 0.0,
+        },
+        fail: None,
+    });
+    let mut drives: [MockDrive; 2] = Default::default();
+    let first = ctl.step(&mut sensors, &mut drives, 0);
+    assert!(first.tau.iter().all(|t| t.abs() <= 10.0));
+    let mut n = 1;
+    while ctl.state() == SafetyState::Running {
+        ctl.step(&mut sensors, &mut drives, 0);
+        n += 1;
+    }
+    assert_eq!(n, 10);
+    assert_eq!(
+        ctl.supervisor().first_fault().unwrap().kind,
+        FaultKind::TorqueSaturation
+    );
+}
+
+#[test]
+fn following_error_trips_after_its_time_with_controlled_stop() {
+    // 0.2 rad at ω_n = 30 rad/s asks for more than the 800 N·m torque
+    // limit; keep saturation out of this test.
+    let mut c = config();
+    c.supervisor.saturation_time = None;
+    let mut rig = Rig::with(c);
+    let offset = |d: f32| Reference::hold([HOME[0] + d, HOME[1]]);
+    // Paired: a one-sample jump of 0.2 rad, and a sustained 0.05 rad, are fine
+    // (0.1 rad for 50 ms configured).
+    rig.no_trip(1, |r, _| r.ctl.stream_setpoint(offset(0.2)));
+    rig.no_trip(200, |r, _| r.ctl.stream_setpoint(offset(0.05)));
+    let (n, s) = rig.steps_to_trip(100, |r| r.ctl.stream_setpoint(offset(0.2)));
+    assert_eq!(n, 50);
+    let f = s.tripped.unwrap();
+    assert_eq!((f.kind, f.joint), (FaultKind::FollowingError, Some(0)));
+    assert_eq!(s.state, SafetyState::Stopping);
+    // The stop starts from the reference (0.2 rad away, at rest): the error
+    // persists, but following error is already latched; torque off after the hold.
+    rig.finish_stop();
+}
+
+#[test]
+fn setpoint_stream_timeout_trips_after_the_timeout() {
+    let mut rig = Rig::new();
+    let sp = Reference::hold(HOME);
+    // Paired: a set-point every 19 ms is within the 20 ms timeout.
+    rig.no_trip(200, |r, k| {
+        if k % 19 == 0 {
+            r.ctl.stream_setpoint(sp)
+        }
+    });
+    rig.ctl.stream_setpoint(sp);
+    let (n, s) = rig.steps_to_trip(100, |_| {});
+    assert_eq!(n, 20);
+    assert_eq!(s.tripped.unwrap().kind, FaultKind::SetpointTimeout);
+    rig.finish_stop();
+    // The condition ended with the stream: reset is accepted.
+    rig.ctl.reset().unwrap();
+}
+
+#[test]
+fn deadline_overrun_trips_after_consecutive_overruns() {
+    let mut rig = Rig::new();
+    rig.no_trip(1, |r, _| r.elapsed = 5000);
+    rig.no_trip(1, |r, _| r.elapsed = 1000); // at the deadline is not over it
+    rig.no_trip(2, |r, _| r.elapsed = 1001);
+    rig.no_trip(1, |r, _| r.elapsed = 10);
+    let (n, s) = rig.steps_to_trip(10, |r| r.elapsed = 1500);
+    assert_eq!(n, 3);
+    assert_eq!(s.tripped.unwrap().kind, FaultKind::DeadlineOverrun);
+    assert!(rig.ctl.reset().is_err());
+    rig.elapsed = 100;
+    rig.finish_stop();
+    rig.ctl.reset().unwrap();
+}
+
+#[test]
+fn actuator_error_removes_torque_at_once() {
+    let mut rig = Rig::new();
+    rig.drives[1].fail = true;
+    let s = rig.step();
+    assert_eq!(s.state, SafetyState::TorqueOff);
+    let f = rig.ctl.supervisor().first_fault().unwrap();
+    assert_eq!((f.kind, f.joint), (FaultKind::Actuator, Some(1)));
+    assert!(rig.drives.iter().all(|d| !d.enabled));
+}
+
+#[test]
+fn controlled_stop_decelerates_with_bounded_deceleration() {
+    let mut c = config();
+    c.supervisor.stop_deceleration = [10.0, 20.0];
+    let mut rig = Rig::with(c);
+    // Stream a reference moving at 1 rad/s (joint 0) and −2 rad/s (joint 1),
+    // with the sensors following it exactly.
+    let mut q = HOME;
+    let v = [1.0f32, -2.0];
+    for _ in 0..50 {
+        for j in 0..2 {
+            q[j] += v[j] * T;
+            rig.sensors[j].state = JointState {
+                position: q[j],
+                velocity: v[j],
+            };
+        }
+        rig.ctl.stream_setpoint(Reference {
+            q,
+            qd: v,
+            qdd: [0.0; 2],
+        });
+        assert!(rig.step().tripped.is_none());
+    }
+    // Trip a controlled stop (deadline overrun), then watch the reference.
+    rig.elapsed = 5000;
+    for _ in 0..3 {
+        rig.step();
+    }
+    rig.elapsed = 0;
+    assert_eq!(rig.ctl.state(), SafetyState::Stopping);
+    let mut prev = *rig.ctl.reference();
+    let mut steps = 0;
+    while rig.ctl.state() == SafetyState::Stopping {
+        rig.step();
+        let r = *rig.ctl.reference();
+        for j in 0..2 {
+            assert!(r.qdd[j].abs() <= [10.0, 20.0][j] * 1.0001);
+            assert!((r.qd[j] - prev.qd[j]).abs() <= [10.0, 20.0][j] * T * 1.0001);
+        }
+        prev = r;
+        steps += 1;
+    }
+    // 0.1 s to rest (1/10 and 2/20), 50 ms hold: at most 151 steps.
+    assert!(steps <= 151, "{steps}");
+    assert!(steps >= 140, "{steps}");
+    assert!(rig.torque_off());
+}
+
+#[test]
+fn reactions_are_configurable() {
+    let mut c = config();
+    c.supervisor.reactions.position_limit = Reaction::TorqueOff;
+    let mut rig = Rig::with(c);
+    let (_, s) = rig.steps_to_trip(10, |r| r.sensors[0].state.position = -3.5);
+    assert_eq!(s.state, SafetyState::TorqueOff);
+    assert!(rig.torque_off());
+}
+
+#[test]
+fn limits_are_validated_nan_and_inverted_are_errors() {
+    let bad = |f: fn(&mut SupervisorConfig<2>)| {
+        let mut c = config();
+        f(&mut c.supervisor);
+        match Controller::<2>::new(c) {
+            Err(ConfigError::Supervisor(e)) => e,
+            other => panic!("accepted: {:?}", other.map(|_| ())),
+        }
+    };
+    assert_eq!(
+        bad(|s| s.position_limits[1] = Some(Range {
+            min: 1.0,
+            max: -1.0
+        })),
+        SupervisorConfigError::PositionLimits(1)
+    );
+    assert_eq!(
+        bad(|s| s.position_limits[0] = Some(Range {
+            min: f32::NAN,
+            max: 1.0
+        })),
+        SupervisorConfigError::PositionLimits(0)
+    );
+    assert_eq!(
+        bad(|s| s.speed_limits[0] = Some(f32::NAN)),
+        SupervisorConfigError::SpeedLimit(0)
+    );
+    assert_eq!(
+        bad(|s| s.speed_limits[1] = Some(-1.0)),
+        SupervisorConfigError::SpeedLimit(1)
+    );
+    assert_eq!(
+        bad(|s| s.torque_limits[0] = Some(0.0)),
+        SupervisorConfigError::TorqueLimit(0)
+    );
+    assert_eq!(
+        bad(|s| s.following_error[1] = Some(f32::NAN)),
+        SupervisorConfigError::FollowingError(1)
+    );
+    assert_eq!(
+        bad(|s| s.stop_deceleration[0] = 0.0),
+        SupervisorConfigError::StopDeceleration(0)
+    );
+    assert_eq!(
+        bad(|s| s.saturation_time = Some(f32::NAN)),
+        SupervisorConfigError::Time
+    );
+    assert_eq!(
+        bad(|s| s.setpoint_timeout = Some(-1.0)),
+        SupervisorConfigError::Time
+    );
+    assert_eq!(bad(|s| s.stop_hold = f32::NAN), SupervisorConfigError::Time);
+    assert_eq!(bad(|s| s.sensor_failures = 0), SupervisorConfigError::Count);
+    // Controller-level fields too.
+    let mut c = config();
+    c.period = f32::NAN;
+    assert_eq!(Controller::<2>::new(c).err(), Some(ConfigError::Period));
+    let mut c = config();
+    if let gearbot_fw::ControlMode::ComputedTorque(g) = &mut c.mode {
+        g.kp[0] = f32::NAN;
+    }
+    assert_eq!(Controller::<2>::new(c).err(), Some(ConfigError::Gains));
+}
