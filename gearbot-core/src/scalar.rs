@@ -5,10 +5,15 @@
 //! Both instantiations run the *same* code, so the `f32` firmware and the
 //! `f64` plant cannot drift apart.
 //!
-//! Transcendentals come from [`libm`] (correctly rounded to within 1 ulp on
-//! both types). With the `micromath` feature, `f32`'s `sin`, `cos`, `atan2`
-//! and `sqrt` use micromath's approximations instead, which are faster on a
-//! Cortex-M4F; their accuracy, held by `tests/micromath_accuracy.rs`:
+//! Transcendentals come from [`libm`], except `f32` sine and cosine: libm's
+//! `sinf`/`cosf` evaluate their kernels in `f64`, which on a
+//! single-precision FPU such as the Cortex-M4F's is soft-float (about 2,000
+//! instructions a call, and `__aeabi_d*` routines on the control path). The
+//! `f32` path therefore uses [`sin_cos_f32`], a Cody–Waite reduction and
+//! minimax polynomials entirely in `f32` (max error 1.2e-7 for |x| ≤ 6400
+//! rad, held by the tests). With the `micromath` feature, `f32`'s `sin`,
+//! `cos`, `atan2` and `sqrt` use micromath's approximations instead, which
+//! are faster still; their accuracy, held by `tests/micromath_accuracy.rs`:
 //!
 //! | function | max abs error on the tested range |
 //! |---|---|
@@ -176,17 +181,17 @@ impl Real for f32 {
     #[cfg(not(feature = "micromath"))]
     #[inline]
     fn sin(self) -> Self {
-        libm::sinf(self)
+        sin_cos_f32(self).0
     }
     #[cfg(not(feature = "micromath"))]
     #[inline]
     fn cos(self) -> Self {
-        libm::cosf(self)
+        sin_cos_f32(self).1
     }
     #[cfg(not(feature = "micromath"))]
     #[inline]
     fn sin_cos(self) -> (Self, Self) {
-        libm::sincosf(self)
+        sin_cos_f32(self)
     }
     #[cfg(not(feature = "micromath"))]
     #[inline]
@@ -225,5 +230,71 @@ impl Real for f32 {
     #[inline]
     fn tanh(self) -> Self {
         libm::tanhf(self)
+    }
+}
+
+/// `(sin x, cos x)` computed entirely in `f32` (no `f64` arithmetic, so no
+/// soft-float on a single-precision FPU).
+///
+/// Reduction: `k = round(x · 2/π)`, `r = x − k·π/2` with π/2 split in three
+/// parts (Cody–Waite; the first two have 12 significant bits, so `k · part`
+/// is exact for |k| < 4096, i.e. |x| ≤ 6400 rad). Kernels on |r| ≤ π/4:
+/// the minimax polynomials of Cephes' `sinf`/`cosf` (Moshier). Measured
+/// max absolute error against `f64` libm: 1.2e-7 on |x| ≤ 6400 (see
+/// `gearbot-core`'s unit tests); beyond that the reduction loses accuracy
+/// gradually, never panics, and NaN/∞ give NaN. About 40 instructions on a
+/// Cortex-M4F.
+pub fn sin_cos_f32(x: f32) -> (f32, f32) {
+    const FRAC_2_PI: f32 = 0.636_619_77;
+    const PIO2_1: f32 = 1.570_312_5;
+    const PIO2_2: f32 = 4.837_513e-4;
+    const PIO2_3: f32 = 7.549_79e-8;
+    let t = x * FRAC_2_PI;
+    // `as` saturates (NaN -> 0): no panic, and NaN propagates through r.
+    let k = (if t >= 0.0 { t + 0.5 } else { t - 0.5 }) as i32;
+    let kf = k as f32;
+    let r = ((x - kf * PIO2_1) - kf * PIO2_2) - kf * PIO2_3;
+    let z = r * r;
+    let sin = r + r * z * (-1.666_665_5e-1 + z * (8.332_161e-3 + z * -1.951_529_6e-4));
+    let cos = 1.0 - 0.5 * z + z * z * (4.166_664_6e-2 + z * (-1.388_731_6e-3 + z * 2.443_315_7e-5));
+    match k & 3 {
+        0 => (sin, cos),
+        1 => (cos, -sin),
+        2 => (-sin, -cos),
+        _ => (-cos, sin),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::sin_cos_f32;
+
+    /// The accuracy the documentation states, over the whole stated range
+    /// and densely around the quadrant boundaries.
+    #[test]
+    fn sin_cos_f32_within_stated_error() {
+        let mut worst = 0.0f64;
+        let mut check = |x: f32| {
+            let (s, c) = sin_cos_f32(x);
+            let xd = f64::from(x);
+            worst = worst.max((f64::from(s) - libm::sin(xd)).abs()).max((f64::from(c) - libm::cos(xd)).abs());
+        };
+        for i in -200_000..=200_000 {
+            check(i as f32 * 0.032); // ±6400 rad
+        }
+        for k in -40..=40 {
+            for j in -50..=50 {
+                check(k as f32 * core::f32::consts::FRAC_PI_4 + j as f32 * 1e-6);
+            }
+        }
+        assert!(worst <= 1.2e-7, "max error {worst:e}");
+    }
+
+    #[test]
+    fn sin_cos_f32_non_finite_gives_nan() {
+        for x in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+            let (s, c) = sin_cos_f32(x);
+            assert!(s.is_nan() && c.is_nan());
+        }
     }
 }
