@@ -2,6 +2,12 @@
 #![no_std]
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]
+// Index loops over joints mirror the recursions as written in the literature
+// (and several arrays are indexed by the same joint); iterator chains would hide that.
+#![allow(clippy::needless_range_loop)]
+// `!(a <= b)` is deliberate throughout validation: it is true for NaN, so a NaN
+// bound is refused instead of passing as "no limit".
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod actuator;
 pub mod algorithm;

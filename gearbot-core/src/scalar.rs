@@ -245,7 +245,7 @@ impl Real for f32 {
 /// gradually, never panics, and NaN/∞ give NaN. About 40 instructions on a
 /// Cortex-M4F.
 pub fn sin_cos_f32(x: f32) -> (f32, f32) {
-    const FRAC_2_PI: f32 = 0.636_619_77;
+    const FRAC_2_PI: f32 = core::f32::consts::FRAC_2_PI;
     const PIO2_1: f32 = 1.570_312_5;
     const PIO2_2: f32 = 4.837_513e-4;
     const PIO2_3: f32 = 7.549_79e-8;

@@ -85,7 +85,7 @@ pub fn potential_energy<T: Real, const N: usize>(
     let (mut rot, mut pos) = (Mat3::identity(), Vec3::zero());
     let mut v = T::ZERO;
     for i in 0..N {
-        pos = pos + rot.mul_vec(data.pos[i]);
+        pos += rot.mul_vec(data.pos[i]);
         rot = rot * data.rot[i];
         let b = &model.bodies[i].inertia;
         // m · p_c in the base frame = m · pos + rot · h

@@ -138,16 +138,19 @@ fn mul_lower_cholesky_product<T: Real, const N: usize>(l: &[[T; N]; N], x: &[T; 
 
 /// Cholesky factorization `M = L Lᵀ` in place (lower triangle); on failure
 /// returns the index of the vanishing pivot. A pivot counts as vanished when
-/// it falls below `0.01 √ε · M_jj` (1.5e-10 for f64, 3.5e-6 for f32): the
-/// matrix is singular at working precision.
+/// it falls below `0.01 √ε · M_jj` (1.5e-10 for f64, 3.5e-6 for f32: the
+/// joint's motion is a combination of the others'), or below `ε · max_k M_kk`
+/// (a near-massless, inertia-free leaf): the matrix is singular at working
+/// precision.
 pub(crate) fn cholesky_in_place<T: Real, const N: usize>(m: &mut [[T; N]; N]) -> Result<(), usize> {
     let rel = T::EPSILON.sqrt().max(T::from_f64(1e-12)) * T::from_f64(1e-2);
+    let floor = T::EPSILON * (0..N).fold(T::ZERO, |a, k| a.max(m[k][k].abs()));
     for j in 0..N {
         let mut d = m[j][j];
         for k in 0..j {
             d -= m[j][k] * m[j][k];
         }
-        if !(d > rel * m[j][j].abs()) || !d.is_finite() {
+        if !(d > rel * m[j][j].abs()) || !(d > floor) || !d.is_finite() {
             return Err(j);
         }
         let d = d.sqrt();
