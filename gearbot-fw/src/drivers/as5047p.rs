@@ -38,7 +38,6 @@ pub const fn read_command(address: u16) -> u16 {
 
 /// Errors of [`As5047p`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 #[non_exhaustive]
 pub enum As5047pError {
     /// The SPI device failed; its error kind is kept.
@@ -160,3 +159,28 @@ impl core::fmt::Display for As5047pError {
     }
 }
 impl core::error::Error for As5047pError {}
+
+#[cfg(feature = "defmt")]
+impl defmt::Format for As5047pError {
+    fn format(&self, f: defmt::Formatter<'_>) {
+        use embedded_hal::spi::ErrorKind as K;
+        match self {
+            As5047pError::Spi(k) => {
+                let name = match k {
+                    K::Overrun => "overrun",
+                    K::ModeFault => "mode fault",
+                    K::FrameFormat => "frame format",
+                    K::ChipSelectFault => "chip select fault",
+                    _ => "other",
+                };
+                defmt::write!(f, "AS5047P: SPI error ({=str})", name)
+            }
+            As5047pError::Parity { frame } => {
+                defmt::write!(f, "AS5047P: parity error in {=u16:#x}", frame)
+            }
+            As5047pError::ErrorFlag { frame } => {
+                defmt::write!(f, "AS5047P: error flag in {=u16:#x}", frame)
+            }
+        }
+    }
+}

@@ -55,7 +55,6 @@ pub struct ObserverConfigError;
 /// turned; only the small error is converted to `f32`. Discrete stability
 /// (forward Euler) needs `ω_n T < 0.83` for `ζ = 1`.
 #[derive(Clone, Copy, Debug, PartialEq)]
-#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct TrackingObserver {
     position: Option<I48F16>,
     velocity: f32,
