@@ -151,12 +151,14 @@ pub fn import(
         let j = match next.as_slice() {
             [] => break,
             [j] => *j,
-            [_, second, ..] => return Err(err(
-                second.pos,
-                format!(
+            [_, second, ..] => {
+                return Err(err(
+                    second.pos,
+                    format!(
                     "link `{link}` has several child joints: only serial chains can be imported"
                 ),
-            )),
+                ))
+            }
         };
         let Some(child_inertial) = inertials.get(j.child) else {
             return Err(err(

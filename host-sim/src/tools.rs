@@ -1,0 +1,570 @@
+//! The offline tools: batch inverse dynamics, kinetic energy along a
+//! trajectory, and the planet-count comparison of the planar-arm document.
+
+use crate::convert::spec_f32;
+use crate::error::FileError;
+use crate::plot::{thin, write_svg, Panel, Series};
+use crate::robot_file::AnySpec;
+use crate::traj::{planar_2r_move, ElbowKind, Move};
+use crate::with_spec;
+use crate::write::write_atomic;
+use anyhow::{Context, Result};
+use gearbot_core::algorithm::{inverse_dynamics, kinetic_energy, potential_energy};
+use gearbot_core::{CoulombModel, Data, Model, RobotSpec};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Floating-point precision of a computation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Precision {
+    /// `f32`, as on the target.
+    F32,
+    /// `f64`.
+    #[default]
+    F64,
+}
+
+/// How friction enters the offline inverse dynamics.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Default)]
+pub enum FrictionMode {
+    /// No friction.
+    Off,
+    /// Exact `sgn(qd)` Coulomb: inverse dynamics of a measured motion.
+    #[default]
+    Exact,
+    /// `tanh(qd / 0.01)`.
+    Smooth,
+}
+
+impl FrictionMode {
+    /// The core's model.
+    pub fn coulomb(self) -> CoulombModel<f64> {
+        match self {
+            FrictionMode::Off => CoulombModel::Off,
+            FrictionMode::Exact => CoulombModel::Exact,
+            FrictionMode::Smooth => CoulombModel::Smooth {
+                velocity_scale: 0.01,
+            },
+        }
+    }
+}
+
+/// One joint-space state `(q, qd, qdd)` read from a CSV row.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StateRow {
+    /// Positions.
+    pub q: Vec<f64>,
+    /// Speeds.
+    pub qd: Vec<f64>,
+    /// Accelerations (zero if the file has no `qdd` columns and they are optional).
+    pub qdd: Vec<f64>,
+    /// Value of a `t` column, if any.
+    pub t: Option<f64>,
+}
+
+/// Reads a states CSV: a header naming `q1..qn`, `qd1..qdn` and (unless
+/// `qdd_optional`) `qdd1..qddn` in any order; other columns (e.g. `t`) are
+/// ignored except `t`, which is kept.
+///
+/// # Errors
+/// A missing column, a row with the wrong number of fields or a
+/// non-numeric value, with the line and column name.
+pub fn read_states(path: &Path, n: usize, qdd_optional: bool) -> Result<Vec<StateRow>, FileError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| FileError::whole(path, format!("cannot read: {e}")))?;
+    parse_states(path, &text, n, qdd_optional)
+}
+
+/// [`read_states`] on text.
+///
+/// # Errors
+/// As [`read_states`].
+pub fn parse_states(
+    path: &Path,
+    text: &str,
+    n: usize,
+    qdd_optional: bool,
+) -> Result<Vec<StateRow>, FileError> {
+    let mut rdr = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .comment(Some(b'#'))
+        .from_reader(text.as_bytes());
+    let header = rdr
+        .headers()
+        .map_err(|e| FileError::whole(path, format!("cannot read the header: {e}")))?
+        .clone();
+    let at_line = |line: u64, msg: String| FileError {
+        path: path.to_owned(),
+        location: Some(crate::error::Location {
+            line: line as usize,
+            column: 1,
+        }),
+        source_line: text
+            .lines()
+            .nth((line as usize).saturating_sub(1))
+            .map(str::to_owned),
+        message: msg,
+    };
+    let col = |name: &str, required: bool| -> Result<Option<usize>, FileError> {
+        match header.iter().position(|h| h == name) {
+            Some(i) => Ok(Some(i)),
+            None if !required => Ok(None),
+            None => Err(at_line(
+                1,
+                format!(
+                    "missing column `{name}`: the header must name q1..q{n}, qd1..qd{n}{} (the robot has {n} joints)",
+                    if qdd_optional { String::new() } else { format!(", qdd1..qdd{n}") }
+                ),
+            )),
+        }
+    };
+    let mut cols = Vec::new();
+    for prefix in ["q", "qd", "qdd"] {
+        let required = !(prefix == "qdd" && qdd_optional);
+        let mut v = Vec::new();
+        for j in 1..=n {
+            v.push(col(&format!("{prefix}{j}"), required)?);
+        }
+        cols.push(v);
+    }
+    let t_col = col("t", false)?;
+    let mut rows = Vec::new();
+    for rec in rdr.records() {
+        let rec = rec.map_err(|e| {
+            let line = e.position().map_or(0, |p| p.line());
+            at_line(line, format!("malformed CSV row: {e}"))
+        })?;
+        let line = rec.position().map_or(0, |p| p.line());
+        let get = |i: Option<usize>| -> Result<f64, FileError> {
+            let Some(i) = i else { return Ok(0.0) };
+            let raw = rec.get(i).unwrap_or("");
+            raw.parse::<f64>().map_err(|_| {
+                at_line(
+                    line,
+                    format!(
+                        "column `{}`: \"{raw}\" is not a number",
+                        header.get(i).unwrap_or("?")
+                    ),
+                )
+            })
+        };
+        let mut vals: Vec<Vec<f64>> = Vec::new();
+        for c in &cols {
+            vals.push(c.iter().map(|&i| get(i)).collect::<Result<_, _>>()?);
+        }
+        let t = match t_col {
+            Some(i) => Some(get(Some(i))?),
+            None => None,
+        };
+        let qdd = vals.pop().unwrap_or_default();
+        let qd = vals.pop().unwrap_or_default();
+        let q = vals.pop().unwrap_or_default();
+        rows.push(StateRow { q, qd, qdd, t });
+    }
+    Ok(rows)
+}
+
+fn arr<const N: usize>(v: &[f64]) -> [f64; N] {
+    core::array::from_fn(|i| v.get(i).copied().unwrap_or(0.0))
+}
+
+/// Inverse dynamics of every row, in `precision`.
+///
+/// # Errors
+/// A model that does not build in `f32`.
+pub fn inverse_dynamics_rows(
+    spec: &AnySpec,
+    rows: &[StateRow],
+    precision: Precision,
+    friction: FrictionMode,
+) -> Result<Vec<Vec<f64>>> {
+    with_spec!(spec, s => id_rows(s, rows, precision, friction))
+}
+
+fn id_rows<const N: usize>(
+    spec: &RobotSpec<f64, N>,
+    rows: &[StateRow],
+    precision: Precision,
+    friction: FrictionMode,
+) -> Result<Vec<Vec<f64>>> {
+    match precision {
+        Precision::F64 => {
+            let model = Model::new(spec).map_err(|e| anyhow::anyhow!("{e}"))?;
+            let mut data = Data::new();
+            Ok(rows
+                .iter()
+                .map(|r| {
+                    inverse_dynamics(
+                        &model,
+                        &mut data,
+                        &arr(&r.q),
+                        &arr(&r.qd),
+                        &arr(&r.qdd),
+                        friction.coulomb(),
+                    )
+                    .to_vec()
+                })
+                .collect())
+        }
+        Precision::F32 => {
+            let model = Model::new(&spec_f32(spec))
+                .map_err(|e| anyhow::anyhow!("the model does not build in f32: {e}"))?;
+            let mut data = Data::new();
+            let coulomb = match friction.coulomb() {
+                CoulombModel::Off => CoulombModel::Off,
+                CoulombModel::Exact => CoulombModel::Exact,
+                CoulombModel::Smooth { velocity_scale } => CoulombModel::Smooth {
+                    velocity_scale: velocity_scale as f32,
+                },
+            };
+            let c = |v: &[f64]| -> [f32; N] { arr::<N>(v).map(|x| x as f32) };
+            Ok(rows
+                .iter()
+                .map(|r| {
+                    inverse_dynamics(&model, &mut data, &c(&r.q), &c(&r.qd), &c(&r.qdd), coulomb)
+                        .iter()
+                        .map(|&x| f64::from(x))
+                        .collect()
+                })
+                .collect())
+        }
+    }
+}
+
+/// Writes rows as CSV with `header`, atomically.
+///
+/// # Errors
+/// I/O.
+pub fn write_csv(path: &Path, header: &[String], rows: &[Vec<f64>]) -> Result<()> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record(header)?;
+    for r in rows {
+        w.write_record(r.iter().map(|x| format!("{x:e}")))?;
+    }
+    let bytes = w.into_inner().context("CSV buffer")?;
+    write_atomic(path, &bytes)
+}
+
+/// The batch inverse-dynamics command: states CSV in, `tau1..taun` out.
+///
+/// # Errors
+/// Bad input files, model errors, I/O.
+pub fn inverse_dynamics_file(
+    spec: &AnySpec,
+    states: &Path,
+    out: &Path,
+    precision: Precision,
+    friction: FrictionMode,
+) -> Result<usize> {
+    let n = spec.joints();
+    let rows = read_states(states, n, false)?;
+    let tau = inverse_dynamics_rows(spec, &rows, precision, friction)?;
+    let header: Vec<String> = (1..=n).map(|j| format!("tau{j}")).collect();
+    write_csv(out, &header, &tau)?;
+    Ok(rows.len())
+}
+
+/// Kinetic energy per augmented link along states: per row
+/// `[T_1..T_n, T_base, T_total, V]`, J.
+pub fn energy_rows(spec: &AnySpec, rows: &[StateRow]) -> Result<Vec<Vec<f64>>> {
+    with_spec!(spec, s => {
+        let model = Model::new(s).map_err(|e| anyhow::anyhow!("{e}"))?;
+        let mut data = Data::new();
+        Ok(rows.iter().map(|r| {
+            let (q, qd) = (arr(&r.q), arr(&r.qd));
+            let e = kinetic_energy(&model, &mut data, &q, &qd);
+            let v = potential_energy(&model, &mut data, &q);
+            let mut row = e.links.to_vec();
+            row.extend([e.base, e.total, v]);
+            row
+        }).collect())
+    })
+}
+
+/// Samples a move every `dt` s (inclusive of both ends).
+pub fn sample_move(m: &Move, dt: f64) -> Vec<StateRow> {
+    let steps = (m.duration / dt).round() as usize;
+    (0..=steps)
+        .map(|k| {
+            let t = k as f64 * dt;
+            let s = m.sample(t);
+            StateRow {
+                q: s.q,
+                qd: s.qd,
+                qdd: s.qdd,
+                t: Some(t),
+            }
+        })
+        .collect()
+}
+
+/// The energy command: writes `t, T1..Tn, T_base, T_total, V` and a plot.
+///
+/// # Errors
+/// Model errors, I/O.
+pub fn energy_file(
+    spec: &AnySpec,
+    rows: &[StateRow],
+    out: &Path,
+    plot: Option<&Path>,
+) -> Result<()> {
+    let n = spec.joints();
+    let e = energy_rows(spec, rows)?;
+    let mut header = vec!["t".to_string()];
+    header.extend((1..=n).map(|j| format!("T_link{j}")));
+    header.extend(["T_base".into(), "T_total".into(), "V".into()]);
+    let table: Vec<Vec<f64>> = rows
+        .iter()
+        .zip(&e)
+        .enumerate()
+        .map(|(k, (r, e))| {
+            let mut row = vec![r.t.unwrap_or(k as f64)];
+            row.extend(e);
+            row
+        })
+        .collect();
+    write_csv(out, &header, &table)?;
+    if let Some(p) = plot {
+        let series = (0..=n + 1)
+            .filter(|&c| c != n || e.iter().any(|r| r[n] != 0.0))
+            .map(|c| Series {
+                name: header[c + 1].clone(),
+                points: thin(table.iter().map(|r| (r[0], r[c + 1])).collect(), 2000),
+            })
+            .collect();
+        write_svg(
+            p,
+            &[Panel {
+                title: "Kinetic energy per augmented link".into(),
+                x_label: if rows.iter().all(|r| r.t.is_some()) {
+                    "t [s]"
+                } else {
+                    "row"
+                }
+                .into(),
+                y_label: "J".into(),
+                series,
+            }],
+        )?;
+    }
+    Ok(())
+}
+
+/// One case of the planet comparison.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlanetCase {
+    /// Planets per stage.
+    pub planets: u8,
+    /// Elbow configuration.
+    pub elbow: ElbowKind,
+    /// Peak `|tau_j|`, N·m.
+    pub peak_torque: [f64; 2],
+    /// RMS `tau_j` over the move, N·m.
+    pub rms_torque: [f64; 2],
+    /// Peak kinetic energy of each augmented link, J.
+    pub peak_link_energy: [f64; 2],
+    /// Peak total kinetic energy, J.
+    pub peak_energy: f64,
+    /// Time series `(t, tau1, tau2, T_total)`.
+    pub series: Vec<[f64; 4]>,
+}
+
+/// The planar-arm document's study: the same zero-jerk move for 3–6
+/// planets and both elbows, by inverse dynamics of the reference at 1 kHz.
+///
+/// # Errors
+/// A preset that does not build (not expected).
+pub fn compare_planets() -> Result<Vec<PlanetCase>> {
+    let mut out = Vec::new();
+    for planets in 3..=6u8 {
+        let spec = gearbot_core::presets::planar_2r_spec::<f64>(planets)
+            .map_err(|e| anyhow::anyhow!("{e}"))?;
+        let model = Model::new(&spec).map_err(|e| anyhow::anyhow!("{e}"))?;
+        let mut data = Data::new();
+        for elbow in [ElbowKind::Down, ElbowKind::Up] {
+            let m = planar_2r_move(elbow);
+            let rows = sample_move(&m, 1e-3);
+            let mut case = PlanetCase {
+                planets,
+                elbow,
+                peak_torque: [0.0; 2],
+                rms_torque: [0.0; 2],
+                peak_link_energy: [0.0; 2],
+                peak_energy: 0.0,
+                series: Vec::new(),
+            };
+            for r in &rows {
+                let (q, qd, qdd) = (arr::<2>(&r.q), arr::<2>(&r.qd), arr::<2>(&r.qdd));
+                let tau = *inverse_dynamics(&model, &mut data, &q, &qd, &qdd, CoulombModel::Off);
+                let e = kinetic_energy(&model, &mut data, &q, &qd);
+                for j in 0..2 {
+                    case.peak_torque[j] = case.peak_torque[j].max(tau[j].abs());
+                    case.rms_torque[j] += tau[j] * tau[j];
+                    case.peak_link_energy[j] = case.peak_link_energy[j].max(e.links[j]);
+                }
+                case.peak_energy = case.peak_energy.max(e.total);
+                case.series
+                    .push([r.t.unwrap_or(0.0), tau[0], tau[1], e.total]);
+            }
+            for j in 0..2 {
+                case.rms_torque[j] = (case.rms_torque[j] / rows.len() as f64).sqrt();
+            }
+            out.push(case);
+        }
+    }
+    Ok(out)
+}
+
+/// A fixed-width text table of the comparison.
+pub fn planets_table(cases: &[PlanetCase]) -> String {
+    let mut s = String::from(
+        "planets elbow  peak|tau1| peak|tau2|  rms tau1  rms tau2  peak T1  peak T2  peak T\n\
+         -                 [N m]      [N m]     [N m]     [N m]     [J]      [J]     [J]\n",
+    );
+    for c in cases {
+        s.push_str(&format!(
+            "{:>7} {:<5} {:>10.2} {:>10.2} {:>9.2} {:>9.2} {:>8.3} {:>8.3} {:>7.3}\n",
+            c.planets,
+            match c.elbow {
+                ElbowKind::Down => "down",
+                ElbowKind::Up => "up",
+            },
+            c.peak_torque[0],
+            c.peak_torque[1],
+            c.rms_torque[0],
+            c.rms_torque[1],
+            c.peak_link_energy[0],
+            c.peak_link_energy[1],
+            c.peak_energy
+        ));
+    }
+    s
+}
+
+/// Writes the comparison's table (text and CSV), its summary plot (peak and
+/// RMS torques and peak kinetic energy against the planet count) and the
+/// torque time series, into `dir`.
+///
+/// # Errors
+/// I/O.
+pub fn write_planets(dir: &Path, cases: &[PlanetCase]) -> Result<()> {
+    write_atomic(
+        &dir.join("compare-planets.txt"),
+        planets_table(cases).as_bytes(),
+    )?;
+    let header: Vec<String> = [
+        "planets",
+        "elbow_up",
+        "peak_tau1",
+        "peak_tau2",
+        "rms_tau1",
+        "rms_tau2",
+        "peak_T_link1",
+        "peak_T_link2",
+        "peak_T",
+    ]
+    .map(String::from)
+    .to_vec();
+    let rows: Vec<Vec<f64>> = cases
+        .iter()
+        .map(|c| {
+            vec![
+                f64::from(c.planets),
+                f64::from(u8::from(c.elbow == ElbowKind::Up)),
+                c.peak_torque[0],
+                c.peak_torque[1],
+                c.rms_torque[0],
+                c.rms_torque[1],
+                c.peak_link_energy[0],
+                c.peak_link_energy[1],
+                c.peak_energy,
+            ]
+        })
+        .collect();
+    write_csv(&dir.join("compare-planets.csv"), &header, &rows)?;
+    let by = |elbow: ElbowKind, f: &dyn Fn(&PlanetCase) -> f64| -> Vec<(f64, f64)> {
+        cases
+            .iter()
+            .filter(|c| c.elbow == elbow)
+            .map(|c| (f64::from(c.planets), f(c)))
+            .collect()
+    };
+    let mut torque = Vec::new();
+    let mut energy = Vec::new();
+    for (elbow, e) in [(ElbowKind::Down, "down"), (ElbowKind::Up, "up")] {
+        for j in 0..2 {
+            torque.push(Series {
+                name: format!("peak |tau{}|, elbow {e}", j + 1),
+                points: by(elbow, &|c| c.peak_torque[j]),
+            });
+            torque.push(Series {
+                name: format!("rms tau{}, elbow {e}", j + 1),
+                points: by(elbow, &|c| c.rms_torque[j]),
+            });
+        }
+        energy.push(Series {
+            name: format!("peak T, elbow {e}"),
+            points: by(elbow, &|c| c.peak_energy),
+        });
+    }
+    write_svg(
+        &dir.join("compare-planets.svg"),
+        &[
+            Panel {
+                title: "Joint torques vs. planets per stage (PLANAR_2R_MOVE)".into(),
+                x_label: "planets".into(),
+                y_label: "N m".into(),
+                series: torque,
+            },
+            Panel {
+                title: "Peak kinetic energy vs. planets per stage".into(),
+                x_label: "planets".into(),
+                y_label: "J".into(),
+                series: energy,
+            },
+        ],
+    )?;
+    let ts = |k: usize, label: &str| -> Vec<Series> {
+        cases
+            .iter()
+            .map(|c| Series {
+                name: format!(
+                    "{} planets, {}",
+                    c.planets,
+                    if c.elbow == ElbowKind::Up {
+                        "up"
+                    } else {
+                        "down"
+                    }
+                ),
+                points: c.series.iter().map(|r| (r[0], r[k])).collect(),
+            })
+            .filter(|_| !label.is_empty())
+            .collect()
+    };
+    write_svg(
+        &dir.join("compare-planets-series.svg"),
+        &[
+            Panel {
+                title: "Shoulder torque tau1".into(),
+                x_label: "t [s]".into(),
+                y_label: "N m".into(),
+                series: ts(1, "tau1"),
+            },
+            Panel {
+                title: "Elbow torque tau2".into(),
+                x_label: "t [s]".into(),
+                y_label: "N m".into(),
+                series: ts(2, "tau2"),
+            },
+            Panel {
+                title: "Total kinetic energy".into(),
+                x_label: "t [s]".into(),
+                y_label: "J".into(),
+                series: ts(3, "T"),
+            },
+        ],
+    )?;
+    Ok(())
+}
