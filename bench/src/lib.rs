@@ -69,3 +69,8 @@ pub fn build<T: Real, const N: usize>(spec: &RobotSpec<T, N>) -> Model<T, N> {
         Err(e) => panic!("benchmark fixture is invalid: {e}"),
     }
 }
+
+/// The top-level README's code, compiled and run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../../README.md")]
+pub struct ReadmeDoctests;
