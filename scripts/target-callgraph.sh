@@ -11,6 +11,22 @@
 set -euo pipefail
 elf=$1 roots=$2 forbid=$3 label=${4:-forbidden}
 objdump=${OBJDUMP:-llvm-objdump-22}
+addr2line=${ADDR2LINE:-llvm-addr2line-22}
+# Source lines (with inlining) of each offending call site.
+where() {
+    local line addr
+    while IFS= read -r line; do
+        printf '%s\n' "$line"
+        if [[ $line =~ \(call\ at\ 0x([0-9a-f]+)\)$ ]] && command -v "$addr2line" >/dev/null; then
+            addr=${BASH_REMATCH[1]}
+            "$addr2line" -e "$elf" -i -f -C "0x$addr" | paste - - |
+                awk -F'\t' '{ f = $2; n = split("gearbot-core gearbot-fw firmware boards library", k, " ")
+                    for (i = 1; i <= n; i++) { p = index(f, "/" k[i] "/"); if (p) { f = substr(f, p + 1); break } }
+                    if (match(f, /\/registry\/src\/[^\/]+\//)) f = substr(f, RSTART + RLENGTH)
+                    printf "      at %s  (%s)\n", f, $1 }' | head -6
+        fi
+    done
+}
 "$objdump" -d --no-show-raw-insn "$elf" | awk -v roots="$roots" -v forbid="$forbid" -v label="$label" '
 /^[0-9a-f]+ <[^>]+>:$/ {
     cur = $2; sub(/^</, "", cur); sub(/>:$/, "", cur); fn[cur] = 1; next
@@ -20,7 +36,10 @@ cur != "" && /<[^>]+>/ {
     m = $2
     if (m !~ /^(bl|blx|b|b\.w|b\.n|b(eq|ne|cs|hs|cc|lo|mi|pl|vs|vc|hi|ls|ge|lt|gt|le)(\.w|\.n)?|cbz|cbnz)$/) next
     t = $0; sub(/^[^<]*</, "", t); sub(/>.*$/, "", t); sub(/\+0x[0-9a-f]+$/, "", t)
-    if (t != cur && !((cur SUBSEP t) in edge)) { edge[cur SUBSEP t] = 1; succ[cur] = succ[cur] " " t }
+    if (t != cur && !((cur SUBSEP t) in edge)) {
+        a = $1; sub(/:$/, "", a)
+        edge[cur SUBSEP t] = a; succ[cur] = succ[cur] " " t
+    }
     next
 }
 cur != "" && $2 ~ /^blx$/ && $3 ~ /^r[0-9]+|^lr|^ip/ { indirect[cur] = 1 }
@@ -30,19 +49,24 @@ END {
     if (n == 0) { printf "callgraph: no root function matches /%s/\n", roots; exit 2 }
     nroots = n
     for (i = 0; i < n; i++) {
-        f = queue[i]; k = split(succ[f], s, " ")
+        f = queue[i]
+        if (f ~ forbid) continue    # offenders are leaves: not what they call
+        k = split(succ[f], s, " ")
         for (j = 1; j <= k; j++) if (!(s[j] in seen)) { seen[s[j]] = 1; parent[s[j]] = f; queue[n++] = s[j] }
     }
     bad = 0
     for (i = 0; i < n; i++) {
         f = queue[i]
-        if (f ~ forbid) {
+        if (f ~ forbid) continue
+        k = split(succ[f], s, " ")
+        for (j = 1; j <= k; j++) {
+            if (s[j] !~ forbid) continue
             chain = f; p = parent[f]
             while (p != "") { chain = p " -> " chain; p = parent[p] }
-            printf "  %s reachable: %s\n", label, chain; bad++
+            printf "  %s: %s -> %s (call at 0x%s)\n", label, chain, s[j], edge[f SUBSEP s[j]]; bad++
         }
         if (f in indirect) printf "  note: indirect call in %s (not followed)\n", f
     }
-    printf "callgraph: %d roots, %d reachable functions, %d %s\n", nroots, n, bad, label
+    printf "callgraph: %d roots, %d reachable functions, %d call sites: %s\n", nroots, n, bad, label
     exit bad > 0 ? 1 : 0
-}'
+}' | where

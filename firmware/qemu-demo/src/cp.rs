@@ -65,3 +65,32 @@ macro_rules! cp_fns {
 
 cp_fns!(2, gb_cp_rnea_2r, gb_cp_id_2r, gb_cp_crba_2r, gb_cp_fd_2r);
 cp_fns!(6, gb_cp_rnea_6r, gb_cp_id_6r, gb_cp_crba_6r, gb_cp_fd_6r);
+
+use crate::rig::{AbsSensor, MixedSensor, Motor};
+use gearbot_fw::{Controller, StepStatus};
+
+/// One control period of the planar 2R controller (AS5047P on joint 1,
+/// quadrature counter on joint 2, two motor drivers).
+#[no_mangle]
+#[inline(never)]
+pub fn gb_cp_step_2r(
+    ctl: &mut Controller<2>,
+    sensors: &mut [MixedSensor<'_>; 2],
+    motors: &mut [Motor<'_>; 2],
+    elapsed_ticks: u32,
+) -> StepStatus<2> {
+    ctl.step(sensors, motors, elapsed_ticks)
+}
+
+/// One control period of the 6-joint (PUMA 560) controller (six AS5047P,
+/// six motor drivers).
+#[no_mangle]
+#[inline(never)]
+pub fn gb_cp_step_6r(
+    ctl: &mut Controller<6>,
+    sensors: &mut [AbsSensor<'_>; 6],
+    motors: &mut [Motor<'_>; 6],
+    elapsed_ticks: u32,
+) -> StepStatus<6> {
+    ctl.step(sensors, motors, elapsed_ticks)
+}

@@ -9,4 +9,5 @@
 pub mod cp;
 pub mod icount;
 pub mod plant;
+pub mod rig;
 pub mod stack;

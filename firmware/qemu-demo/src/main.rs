@@ -1,16 +1,36 @@
 //! gearbot on the emulated Cortex-M4F (QEMU mps2-an386).
 //!
-//! Prints the closed-loop results (deterministic, compared with
-//! `ci/expected/qemu-demo*.run`), then measurement lines starting with `@`
-//! (instruction counts, stack peak; recorded, not compared), and exits
-//! with success only if the run met its limits.
+//! 1. The planar 2R arm runs the whole `PLANAR_2R_MOVE` under gearbot-fw's
+//!    computed-torque [`Controller`], its I/O through the real drivers
+//!    (AS5047P on SPI, quadrature counter, H-bridge motor drivers) wired to
+//!    a simulated plant (semi-implicit Euler of gearbot-core's `f32` forward
+//!    dynamics, DC-motor equations from duty to torque).
+//! 2. The same for the 6-joint PUMA 560 on a joint-space move.
+//! 3. Measurements, on lines starting with `@`: executed instructions per
+//!    call and per control step, and the stack peak of one step.
+//!
+//! Lines without `@` are deterministic and compared with
+//! `ci/expected/qemu-demo*.run`; `@` lines are recorded in
+//! `ci/expected/qemu-icount.txt`. The image exits with success only if
+//! both moves met their limits.
 #![no_std]
 #![no_main]
 
 use core::hint::black_box;
+use cortex_m::peripheral::SYST;
 use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hprintln};
-use gearbot_core::{presets, Data};
+use embedded_hal::spi::SpiDevice;
+use gearbot_core::algorithm::tip_position;
+use gearbot_core::spatial::Vec3;
+use gearbot_core::{presets, Data, Model};
+use gearbot_fw::drivers::MotorConfig;
+use gearbot_fw::hal::Counter;
+use gearbot_fw::ik::{self, Elbow};
+use gearbot_fw::trajectory::{JointMove, Profile};
+use gearbot_fw::{Controller, ControllerConfig, JointActuator, JointSensor, SafetyState};
+use qemu_demo::plant::Plant;
+use qemu_demo::rig::{self, MixedSensor, Motors, Wires};
 use qemu_demo::{cp, icount, stack};
 
 #[panic_handler]
@@ -26,12 +46,46 @@ const TRIG: &str = if cfg!(feature = "micromath") {
     "libm"
 };
 
+/// Control period, s (1 kHz).
+const PERIOD: f32 = 0.001;
+/// Plant integration steps per control period.
+const SUBSTEPS: u32 = 4;
+/// Closed-loop bandwidth of the computed-torque law, rad/s.
+const OMEGA: f32 = 30.0;
+/// Allowed distance of the final tip from the move's end point, m. The
+/// joint targets come from inverse kinematics in `f32`: with micromath's
+/// `atan2` (±5e-3 rad, see gearbot-core's `scalar` docs) the target itself
+/// is off by up to ~4 mm on the 0.8 m arm, so that build gets 5 mm.
+const TIP_TOLERANCE: f32 = if cfg!(feature = "micromath") {
+    5e-3
+} else {
+    1e-3
+};
+/// Steps after the move ends (settling), 0.1 s.
+const SETTLE_STEPS: u32 = 100;
+
+/// What a closed-loop run measured.
+struct Run {
+    ok: bool,
+    /// Mean executed instructions per `step()` over the run.
+    step_mean: u32,
+    /// Largest single step, instructions (±40: one SysTick tick).
+    step_max: u32,
+    /// Stack peak of one step, bytes.
+    step_stack: usize,
+}
+
 #[entry]
 fn main() -> ! {
     let mut p = cortex_m::Peripherals::take().unwrap();
     icount::start(&mut p.SYST);
-    hprintln!("gearbot qemu-demo (trig: {})", TRIG);
-    let ok = measure();
+    hprintln!("gearbot qemu-demo: Cortex-M4F, trig {}", TRIG);
+    let r2 = planar_2r_demo();
+    let r6 = puma560_demo();
+    let ok = r2.as_ref().is_some_and(|r| r.ok) && r6.as_ref().is_some_and(|r| r.ok);
+    if let (Some(r2), Some(r6)) = (&r2, &r6) {
+        measurements(r2, r6);
+    }
     if ok {
         hprintln!("PASS");
         debug::exit(debug::EXIT_SUCCESS);
@@ -42,15 +96,358 @@ fn main() -> ! {
     loop {}
 }
 
-fn measure() -> bool {
-    const REPS: u32 = 32;
-    let Ok(arm) = presets::planar_2r::<f32>(3) else {
-        hprintln!("planar_2r preset failed");
-        return false;
+/// Instructions of an empty SysTick window (two reads), subtracted from
+/// every per-step measurement.
+fn window_overhead() -> u64 {
+    let mut total = 0u64;
+    for _ in 0..64 {
+        total += u64::from(icount::window(1, |_| {}));
+    }
+    total * icount::INSTRUCTIONS_PER_TICK / 64
+}
+
+/// Accumulates per-step instruction counts.
+struct StepMeter {
+    overhead: u64,
+    total: u64,
+    max: u64,
+    steps: u64,
+}
+
+impl StepMeter {
+    fn new() -> Self {
+        Self {
+            overhead: window_overhead(),
+            total: 0,
+            max: 0,
+            steps: 0,
+        }
+    }
+    fn add(&mut self, ticks: u32) -> u32 {
+        let instr =
+            (u64::from(ticks) * icount::INSTRUCTIONS_PER_TICK).saturating_sub(self.overhead);
+        self.total += instr;
+        self.max = self.max.max(instr);
+        self.steps += 1;
+        instr as u32
+    }
+    fn mean(&self) -> u32 {
+        (self.total / self.steps.max(1)) as u32
+    }
+}
+
+fn ticks_between(start: u32, end: u32) -> u32 {
+    start.wrapping_sub(end) & 0x00FF_FFFF
+}
+
+fn motor_configs<const N: usize>(
+    model: &Model<f32, N>,
+    electrical: MotorConfig,
+) -> Option<[MotorConfig; N]> {
+    let mut out = [electrical; N];
+    for (j, c) in out.iter_mut().enumerate() {
+        *c = MotorConfig::from_model(model, j, electrical)?;
+    }
+    Some(out)
+}
+
+fn print_faults<const N: usize>(name: &str, ctl: &Controller<N>) {
+    let f = ctl.supervisor().faults();
+    if f.is_empty() {
+        hprintln!("{}: state {:?}, faults none", name, ctl.state());
+    } else {
+        hprintln!(
+            "{}: state {:?}, faults {:#06x}, first {:?}",
+            name,
+            ctl.state(),
+            f.0,
+            ctl.supervisor().first_fault()
+        );
+    }
+}
+
+fn planar_2r_demo() -> Option<Run> {
+    const NAME: &str = "planar_2r";
+    let Ok(model) = presets::planar_2r::<f32>(3) else {
+        hprintln!("{}: preset failed", NAME);
+        return None;
     };
-    let Ok(puma) = presets::puma560::<f32>() else {
-        hprintln!("puma560 preset failed");
-        return false;
+    let mv = presets::PLANAR_2R_MOVE;
+    let l = presets::PLANAR_2R_LINK_LENGTH as f32;
+    let f = |x: f64| x as f32;
+    let (Ok(q0), Ok(q1)) = (
+        ik::planar_2r(f(mv.start[0]), f(mv.start[1]), l, l, Elbow::Down),
+        ik::planar_2r(f(mv.end[0]), f(mv.end[1]), l, l, Elbow::Down),
+    ) else {
+        hprintln!("{}: inverse kinematics failed", NAME);
+        return None;
+    };
+    hprintln!(
+        "{}: PLANAR_2R_MOVE tip ({:.4}, {:.4}) -> ({:.4}, {:.4}) m in {:.1} s, zero jerk, elbow down",
+        NAME,
+        mv.start[0],
+        mv.start[1],
+        mv.end[0],
+        mv.end[1],
+        mv.duration
+    );
+    hprintln!(
+        "{}: joints [{:.4}, {:.4}] -> [{:.4}, {:.4}] rad; 1 kHz computed torque, omega {:.0} rad/s",
+        NAME,
+        q0[0],
+        q0[1],
+        q1[0],
+        q1[1],
+        OMEGA
+    );
+    // A large servo motor per joint (the arm's links are 29 kg).
+    let electrical = MotorConfig {
+        gear_ratio: 1.0,
+        efficiency: 1.0,
+        torque_constant: 1.5,
+        back_emf_constant: 1.5,
+        resistance: 0.1,
+        supply_voltage: 48.0,
+        current_limit: 300.0,
+    };
+    let configs = motor_configs(&model, electrical)?;
+    let ratios = *model.gear_ratios();
+    let wires = Wires::<2>::new();
+    let motors = Motors { config: configs };
+    let mut plant = Plant::new(model.clone(), q0);
+    motors.set_shafts(&wires, &plant.q);
+    let mut sensors = [
+        MixedSensor::Absolute(rig::abs_sensor(&wires, 0, ratios[0], q0[0], PERIOD)?),
+        MixedSensor::Quadrature(rig::quad_sensor(&wires, 1, ratios[1], q0[1], PERIOD)?),
+    ];
+    let mut drivers = [
+        rig::motor(&wires, 0, configs[0])?,
+        rig::motor(&wires, 1, configs[1])?,
+    ];
+    let tool = Vec3::zero();
+    let target = Vec3::from_array([f(mv.end[0]), f(mv.end[1]), 0.0]);
+
+    let Ok(mut ctl) = Controller::<2>::new(ControllerConfig::computed_torque(
+        model.clone(),
+        PERIOD,
+        OMEGA,
+    )) else {
+        hprintln!("{}: controller configuration refused", NAME);
+        return None;
+    };
+    if ctl.arm().is_err() {
+        hprintln!("{}: arm refused", NAME);
+        return None;
+    }
+    let move_steps = libm::roundf(f(mv.duration) / PERIOD) as u32;
+    let steps = 1 + move_steps + SETTLE_STEPS;
+    let mut meter = StepMeter::new();
+    let mut elapsed = 0u32;
+    let (mut max_err, mut end_err) = (0.0f32, 0.0f32);
+    let mut peak_tau = [0.0f32; 2];
+    for k in 0..steps {
+        if k == 1 {
+            let m = JointMove {
+                target: q1,
+                duration: f(mv.duration),
+                profile: Profile::ZeroJerk,
+            };
+            if ctl.push_move(m).is_err() {
+                hprintln!("{}: move refused", NAME);
+                return None;
+            }
+        }
+        let t0 = SYST::get_current();
+        let st = cp::gb_cp_step_2r(&mut ctl, &mut sensors, &mut drivers, elapsed);
+        elapsed = ticks_between(t0, SYST::get_current());
+        meter.add(elapsed);
+        let err = st.error[0].abs().max(st.error[1].abs());
+        max_err = max_err.max(err);
+        if k == move_steps + 1 {
+            end_err = err;
+        }
+        for (p, t) in peak_tau.iter_mut().zip(st.tau.iter()) {
+            *p = p.max(t.abs());
+        }
+        for _ in 0..SUBSTEPS {
+            let tau = motors.joint_torques(&wires, &plant.qd);
+            plant.advance(&tau, PERIOD / SUBSTEPS as f32, 1);
+        }
+        motors.set_shafts(&wires, &plant.q);
+    }
+    let mut data = Data::new();
+    let tip = tip_position(&model, &mut data, &plant.q, tool);
+    let tip_err = libm::sqrtf((tip - target).dot(tip - target));
+    let final_err = (q1[0] - plant.q[0]).abs().max((q1[1] - plant.q[1]).abs());
+    hprintln!(
+        "{}: steps {}, max tracking error {:.2} mrad, at end of move {:.2} mrad, after {} ms {:.3} mrad",
+        NAME,
+        steps,
+        max_err * 1e3,
+        end_err * 1e3,
+        SETTLE_STEPS,
+        final_err * 1e3
+    );
+    hprintln!(
+        "{}: final tip ({:.4}, {:.4}) m, error {:.3} mm; peak torque [{:.1}, {:.1}] N*m",
+        NAME,
+        tip.x,
+        tip.y,
+        tip_err * 1e3,
+        peak_tau[0],
+        peak_tau[1]
+    );
+    print_faults(NAME, &ctl);
+    let ok = ctl.state() == SafetyState::Running
+        && ctl.supervisor().faults().is_empty()
+        && !plant.failed
+        && max_err < 5e-3
+        && final_err < 1e-3
+        && tip_err < TIP_TOLERANCE;
+    hprintln!("{}: {}", NAME, if ok { "ok" } else { "FAILED its limits" });
+    let step_stack = stack::peak(|| {
+        black_box(cp::gb_cp_step_2r(&mut ctl, &mut sensors, &mut drivers, 0));
+    });
+    Some(Run {
+        ok,
+        step_mean: meter.mean(),
+        step_max: meter.max as u32,
+        step_stack,
+    })
+}
+
+fn puma560_demo() -> Option<Run> {
+    const NAME: &str = "puma560";
+    let Ok(model) = presets::puma560::<f32>() else {
+        hprintln!("{}: preset failed", NAME);
+        return None;
+    };
+    let q0 = [0.0, -0.5, 0.5, 0.0, 0.3, 0.0];
+    let q1 = [0.5, -0.2, 0.1, 0.6, -0.2, 0.8];
+    hprintln!(
+        "{}: joint move [0, -0.5, 0.5, 0, 0.3, 0] -> [0.5, -0.2, 0.1, 0.6, -0.2, 0.8] rad in 1.0 s, zero jerk",
+        NAME
+    );
+    let electrical = MotorConfig {
+        gear_ratio: 1.0,
+        efficiency: 1.0,
+        torque_constant: 0.2,
+        back_emf_constant: 0.2,
+        resistance: 0.5,
+        supply_voltage: 48.0,
+        current_limit: 20.0,
+    };
+    let configs = motor_configs(&model, electrical)?;
+    let ratios = *model.gear_ratios();
+    let wires = Wires::<6>::new();
+    let motors = Motors { config: configs };
+    let mut plant = Plant::new(model.clone(), q0);
+    motors.set_shafts(&wires, &plant.q);
+    let mut sensors = [
+        rig::abs_sensor(&wires, 0, ratios[0], q0[0], PERIOD)?,
+        rig::abs_sensor(&wires, 1, ratios[1], q0[1], PERIOD)?,
+        rig::abs_sensor(&wires, 2, ratios[2], q0[2], PERIOD)?,
+        rig::abs_sensor(&wires, 3, ratios[3], q0[3], PERIOD)?,
+        rig::abs_sensor(&wires, 4, ratios[4], q0[4], PERIOD)?,
+        rig::abs_sensor(&wires, 5, ratios[5], q0[5], PERIOD)?,
+    ];
+    let mut drivers = [
+        rig::motor(&wires, 0, configs[0])?,
+        rig::motor(&wires, 1, configs[1])?,
+        rig::motor(&wires, 2, configs[2])?,
+        rig::motor(&wires, 3, configs[3])?,
+        rig::motor(&wires, 4, configs[4])?,
+        rig::motor(&wires, 5, configs[5])?,
+    ];
+    let Ok(mut ctl) = Controller::<6>::new(ControllerConfig::computed_torque(model, PERIOD, OMEGA))
+    else {
+        hprintln!("{}: controller configuration refused", NAME);
+        return None;
+    };
+    if ctl.arm().is_err() {
+        hprintln!("{}: arm refused", NAME);
+        return None;
+    }
+    let move_steps = 1000u32;
+    let steps = 1 + move_steps + SETTLE_STEPS;
+    let mut meter = StepMeter::new();
+    let mut elapsed = 0u32;
+    let mut max_err = 0.0f32;
+    let mut peak_tau = [0.0f32; 6];
+    for k in 0..steps {
+        if k == 1
+            && ctl
+                .push_move(JointMove {
+                    target: q1,
+                    duration: 1.0,
+                    profile: Profile::ZeroJerk,
+                })
+                .is_err()
+        {
+            hprintln!("{}: move refused", NAME);
+            return None;
+        }
+        let t0 = SYST::get_current();
+        let st = cp::gb_cp_step_6r(&mut ctl, &mut sensors, &mut drivers, elapsed);
+        elapsed = ticks_between(t0, SYST::get_current());
+        meter.add(elapsed);
+        for e in st.error.iter() {
+            max_err = max_err.max(e.abs());
+        }
+        for (p, t) in peak_tau.iter_mut().zip(st.tau.iter()) {
+            *p = p.max(t.abs());
+        }
+        for _ in 0..SUBSTEPS {
+            let tau = motors.joint_torques(&wires, &plant.qd);
+            plant.advance(&tau, PERIOD / SUBSTEPS as f32, 1);
+        }
+        motors.set_shafts(&wires, &plant.q);
+    }
+    let mut final_err = 0.0f32;
+    for (a, b) in q1.iter().zip(plant.q.iter()) {
+        final_err = final_err.max((a - b).abs());
+    }
+    hprintln!(
+        "{}: steps {}, max tracking error {:.2} mrad, after {} ms {:.3} mrad",
+        NAME,
+        steps,
+        max_err * 1e3,
+        SETTLE_STEPS,
+        final_err * 1e3
+    );
+    hprintln!(
+        "{}: peak torque [{:.1}, {:.1}, {:.1}, {:.2}, {:.2}, {:.2}] N*m",
+        NAME,
+        peak_tau[0],
+        peak_tau[1],
+        peak_tau[2],
+        peak_tau[3],
+        peak_tau[4],
+        peak_tau[5]
+    );
+    print_faults(NAME, &ctl);
+    let ok = ctl.state() == SafetyState::Running
+        && ctl.supervisor().faults().is_empty()
+        && !plant.failed
+        && max_err < 10e-3;
+    hprintln!("{}: {}", NAME, if ok { "ok" } else { "FAILED its limits" });
+    let step_stack = stack::peak(|| {
+        black_box(cp::gb_cp_step_6r(&mut ctl, &mut sensors, &mut drivers, 0));
+    });
+    Some(Run {
+        ok,
+        step_mean: meter.mean(),
+        step_max: meter.max as u32,
+        step_stack,
+    })
+}
+
+/// Instruction counts of the algorithms (median of windows of `REPS`
+/// calls on varying states) and of the control steps measured above.
+fn measurements(r2: &Run, r6: &Run) {
+    const REPS: u32 = 32;
+    let (Ok(arm), Ok(puma)) = (presets::planar_2r::<f32>(3), presets::puma560::<f32>()) else {
+        return;
     };
     let mut d2 = Data::<f32, 2>::new();
     let mut d6 = Data::<f32, 6>::new();
@@ -64,45 +461,164 @@ fn measure() -> bool {
     };
     let v2 = [0.4, -0.3];
     let v6 = [0.4, -0.3, 0.2, 0.5, -0.6, 0.7];
-    let rnea2 = icount::per_call(REPS, |k| {
-        black_box(cp::gb_cp_rnea_2r(&arm, &mut d2, &q2(k), &v2, &v2));
+    let rows: [(&str, &str, u32); 8] = [
+        (
+            "planar_2r",
+            "rnea",
+            icount::per_call(REPS, |k| {
+                black_box(cp::gb_cp_rnea_2r(&arm, &mut d2, &q2(k), &v2, &v2));
+            }),
+        ),
+        (
+            "planar_2r",
+            "inverse_dynamics",
+            icount::per_call(REPS, |k| {
+                black_box(cp::gb_cp_id_2r(&arm, &mut d2, &q2(k), &v2, &v2));
+            }),
+        ),
+        (
+            "planar_2r",
+            "crba",
+            icount::per_call(REPS, |k| {
+                black_box(cp::gb_cp_crba_2r(&arm, &mut d2, &q2(k)));
+            }),
+        ),
+        (
+            "planar_2r",
+            "forward_dynamics",
+            icount::per_call(REPS, |k| {
+                let _ = black_box(cp::gb_cp_fd_2r(&arm, &mut d2, &q2(k), &v2, &v2));
+            }),
+        ),
+        (
+            "puma560",
+            "rnea",
+            icount::per_call(REPS, |k| {
+                black_box(cp::gb_cp_rnea_6r(&puma, &mut d6, &q6(k), &v6, &v6));
+            }),
+        ),
+        (
+            "puma560",
+            "inverse_dynamics",
+            icount::per_call(REPS, |k| {
+                black_box(cp::gb_cp_id_6r(&puma, &mut d6, &q6(k), &v6, &v6));
+            }),
+        ),
+        (
+            "puma560",
+            "crba",
+            icount::per_call(REPS, |k| {
+                black_box(cp::gb_cp_crba_6r(&puma, &mut d6, &q6(k)));
+            }),
+        ),
+        (
+            "puma560",
+            "forward_dynamics",
+            icount::per_call(REPS, |k| {
+                let _ = black_box(cp::gb_cp_fd_6r(&puma, &mut d6, &q6(k), &v6, &v6));
+            }),
+        ),
+    ];
+    for (preset, what, n) in rows.iter() {
+        hprintln!("@icount {} {} {} {}", TRIG, preset, what, n);
+    }
+    hprintln!(
+        "@icount {} planar_2r control_step_mean {}",
+        TRIG,
+        r2.step_mean
+    );
+    hprintln!(
+        "@icount {} planar_2r control_step_max {}",
+        TRIG,
+        r2.step_max
+    );
+    hprintln!(
+        "@icount {} puma560 control_step_mean {}",
+        TRIG,
+        r6.step_mean
+    );
+    hprintln!("@icount {} puma560 control_step_max {}", TRIG, r6.step_max);
+    // Parts of a step, per joint: the drivers and the trajectory.
+    let wires = Wires::<1>::new();
+    let cfg = MotorConfig {
+        gear_ratio: 2.0,
+        efficiency: 0.9,
+        torque_constant: 1.5,
+        back_emf_constant: 1.5,
+        resistance: 0.1,
+        supply_voltage: 48.0,
+        current_limit: 300.0,
+    };
+    if let (Some(mut abs), Some(mut quad), Some(mut drv)) = (
+        rig::abs_sensor(&wires, 0, 2.0, 0.0, PERIOD),
+        rig::quad_sensor(&wires, 0, 2.0, 0.0, PERIOD),
+        rig::motor(&wires, 0, cfg),
+    ) {
+        let angle = &wires.motor_angle[0];
+        let parts = [
+            (
+                "as5047p_joint_sensor_read",
+                icount::per_call(REPS, |k| {
+                    angle.set(k as f32 * 0.003);
+                    let _ = black_box(abs.read());
+                }),
+            ),
+            (
+                "quadrature_joint_sensor_read",
+                icount::per_call(REPS, |k| {
+                    angle.set(k as f32 * 0.003);
+                    let _ = black_box(quad.read());
+                }),
+            ),
+            (
+                "motor_driver_set_torque",
+                icount::per_call(REPS, |k| {
+                    let _ = black_box(drv.set_torque(10.0 + k as f32, 0.5));
+                }),
+            ),
+        ];
+        // What the mock peripherals themselves cost inside those reads (on a
+        // board the SPI transfer and the timer read take their place).
+        let mut spi = rig::MockAs5047pSpi::new(angle);
+        let mut counter = rig::MockQuadratureCounter::new(angle);
+        let mocks = [
+            (
+                "mock_as5047p_spi_two_frames",
+                icount::per_call(REPS, |k| {
+                    angle.set(k as f32 * 0.003);
+                    let mut w = [0xFFFFu16];
+                    let _ = spi.transfer_in_place(&mut w);
+                    let _ = black_box(spi.transfer_in_place(&mut w));
+                }),
+            ),
+            (
+                "mock_quadrature_counter",
+                icount::per_call(REPS, |k| {
+                    angle.set(k as f32 * 0.003);
+                    let _ = black_box(counter.count());
+                }),
+            ),
+        ];
+        for (what, n) in parts.iter().chain(mocks.iter()) {
+            hprintln!("@icount {} part {} {}", TRIG, what, n);
+        }
+    }
+    let mv = JointMove {
+        target: [0.5f32; 6],
+        duration: 1.0,
+        profile: Profile::ZeroJerk,
+    };
+    let start = [0.1f32; 6];
+    let n = icount::per_call(REPS, |k| {
+        black_box(mv.sample(&start, k as f32 * 0.01));
     });
-    let id2 = icount::per_call(REPS, |k| {
-        black_box(cp::gb_cp_id_2r(&arm, &mut d2, &q2(k), &v2, &v2));
+    hprintln!("@icount {} part joint_move_sample_6 {}", TRIG, n);
+    // Calibration: 100 `nop`s must count as 100 instructions.
+    let nops = icount::per_call(REPS, |_| {
+        // SAFETY: no operands, no memory, no stack: just 100 nops.
+        unsafe { core::arch::asm!(".rept 100", "nop", ".endr", options(nomem, nostack)) };
     });
-    let crba2 = icount::per_call(REPS, |k| {
-        black_box(cp::gb_cp_crba_2r(&arm, &mut d2, &q2(k)));
-    });
-    let fd2 = icount::per_call(REPS, |k| {
-        let _ = black_box(cp::gb_cp_fd_2r(&arm, &mut d2, &q2(k), &v2, &v2));
-    });
-    let rnea6 = icount::per_call(REPS, |k| {
-        black_box(cp::gb_cp_rnea_6r(&puma, &mut d6, &q6(k), &v6, &v6));
-    });
-    let id6 = icount::per_call(REPS, |k| {
-        black_box(cp::gb_cp_id_6r(&puma, &mut d6, &q6(k), &v6, &v6));
-    });
-    let crba6 = icount::per_call(REPS, |k| {
-        black_box(cp::gb_cp_crba_6r(&puma, &mut d6, &q6(k)));
-    });
-    let fd6 = icount::per_call(REPS, |k| {
-        let _ = black_box(cp::gb_cp_fd_6r(&puma, &mut d6, &q6(k), &v6, &v6));
-    });
-    let st6 = stack::peak(|| {
-        black_box(cp::gb_cp_id_6r(&puma, &mut d6, &q6(0), &v6, &v6));
-    });
-    let unit = icount::per_call(REPS, |k| {
-        black_box(k.wrapping_mul(3));
-    });
-    hprintln!("@icount {} planar_2r rnea {}", TRIG, rnea2);
-    hprintln!("@icount {} planar_2r inverse_dynamics {}", TRIG, id2);
-    hprintln!("@icount {} planar_2r crba {}", TRIG, crba2);
-    hprintln!("@icount {} planar_2r forward_dynamics {}", TRIG, fd2);
-    hprintln!("@icount {} puma560 rnea {}", TRIG, rnea6);
-    hprintln!("@icount {} puma560 inverse_dynamics {}", TRIG, id6);
-    hprintln!("@icount {} puma560 crba {}", TRIG, crba6);
-    hprintln!("@icount {} puma560 forward_dynamics {}", TRIG, fd6);
-    hprintln!("@icount {} calibration k*3 {}", TRIG, unit);
-    hprintln!("@stack {} puma560 inverse_dynamics {}", TRIG, st6);
-    true
+    hprintln!("@icount {} calibration nop_x100 {}", TRIG, nops);
+    hprintln!("@stack {} planar_2r control_step {}", TRIG, r2.step_stack);
+    hprintln!("@stack {} puma560 control_step {}", TRIG, r6.step_stack);
 }

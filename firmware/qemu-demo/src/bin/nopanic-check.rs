@@ -8,8 +8,10 @@
 use core::ptr::{addr_of, read_volatile};
 use cortex_m_rt::entry;
 use gearbot_core::{Data, Model};
+use gearbot_fw::Controller;
 use panic_never as _;
 use qemu_demo::cp;
+use qemu_demo::rig::{AbsSensor, MixedSensor, Motor};
 
 /// Everything the control path takes, behind one opaque pointer.
 pub struct Inputs {
@@ -19,6 +21,13 @@ pub struct Inputs {
     d6: Data<f32, 6>,
     s2: [[f32; 2]; 3],
     s6: [[f32; 6]; 3],
+    ctl2: Controller<2>,
+    sensors2: [MixedSensor<'static>; 2],
+    motors2: [Motor<'static>; 2],
+    ctl6: Controller<6>,
+    sensors6: [AbsSensor<'static>; 6],
+    motors6: [Motor<'static>; 6],
+    elapsed: u32,
 }
 
 #[no_mangle]
@@ -31,11 +40,25 @@ fn main() -> ! {
     let x = unsafe { &mut *read_volatile(addr_of!(INPUTS)) };
     let (s2, s6) = (x.s2, x.s6);
     loop {
+        core::hint::black_box(cp::gb_cp_step_2r(
+            &mut x.ctl2,
+            &mut x.sensors2,
+            &mut x.motors2,
+            x.elapsed,
+        ));
+        core::hint::black_box(cp::gb_cp_step_6r(
+            &mut x.ctl6,
+            &mut x.sensors6,
+            &mut x.motors6,
+            x.elapsed,
+        ));
         core::hint::black_box(cp::gb_cp_rnea_2r(&x.arm, &mut x.d2, &s2[0], &s2[1], &s2[2]));
         core::hint::black_box(cp::gb_cp_id_2r(&x.arm, &mut x.d2, &s2[0], &s2[1], &s2[2]));
         core::hint::black_box(cp::gb_cp_crba_2r(&x.arm, &mut x.d2, &s2[0]));
         let _ = core::hint::black_box(cp::gb_cp_fd_2r(&x.arm, &mut x.d2, &s2[0], &s2[1], &s2[2]));
-        core::hint::black_box(cp::gb_cp_rnea_6r(&x.puma, &mut x.d6, &s6[0], &s6[1], &s6[2]));
+        core::hint::black_box(cp::gb_cp_rnea_6r(
+            &x.puma, &mut x.d6, &s6[0], &s6[1], &s6[2],
+        ));
         core::hint::black_box(cp::gb_cp_id_6r(&x.puma, &mut x.d6, &s6[0], &s6[1], &s6[2]));
         core::hint::black_box(cp::gb_cp_crba_6r(&x.puma, &mut x.d6, &s6[0]));
         let _ = core::hint::black_box(cp::gb_cp_fd_6r(&x.puma, &mut x.d6, &s6[0], &s6[1], &s6[2]));
