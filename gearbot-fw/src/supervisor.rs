@@ -14,7 +14,7 @@
 //! | [`NonFinite`](FaultKind::NonFinite) | NaN/∞ in a measured state, the reference or a computed torque | the same step | torque off |
 //! | [`PositionLimit`](FaultKind::PositionLimit) | `q` outside `position_limits` | `limit_samples · T` | `reactions.position_limit` (default controlled stop) |
 //! | [`Overspeed`](FaultKind::Overspeed) | `|qd| > speed_limits` | `limit_samples · T` | `reactions.overspeed` (default controlled stop) |
-//! | [`TorqueSaturation`](FaultKind::TorqueSaturation) | the drive reported current/voltage saturation, or the command exceeded the joint torque limit | `⌈saturation_time / T⌉ · T` | `reactions.torque_saturation` (default torque off) |
+//! | [`TorqueSaturation`](FaultKind::TorqueSaturation) | the command exceeded the joint torque limit (seen in the same step), or the drive reported current/voltage saturation (seen in the next step) | `⌈saturation_time / T⌉` saturated steps: `saturation_time` after the first clamped command, `saturation_time + T` after the first saturated drive report | `reactions.torque_saturation` (default torque off) |
 //! | [`FollowingError`](FaultKind::FollowingError) | `|q_ref − q| > following_error` | `⌈following_error_time / T⌉ · T` | `reactions.following_error` (default controlled stop) |
 //! | [`SetpointTimeout`](FaultKind::SetpointTimeout) | streaming, and no new set-point | `⌈setpoint_timeout / T⌉ · T` after the last one | `reactions.setpoint_timeout` (default controlled stop) |
 //! | [`DeadlineOverrun`](FaultKind::DeadlineOverrun) | the caller-measured step time exceeded `deadline_ticks` | `deadline_overruns` consecutive overruns | `reactions.deadline_overrun` (default controlled stop) |
@@ -26,6 +26,12 @@
 //! to zero at `stop_deceleration` (rad/s²), holds it for `stop_hold`, then
 //! removes torque; the stop lasts at most `max_j |qd_ref,j| / a_j + stop_hold
 //! + T`. A torque-off fault during a controlled stop cuts it short.
+//!
+//! The checks run in every state, so a fault can latch while disarmed (an
+//! arm powered up outside its position range latches
+//! [`PositionLimit`](FaultKind::PositionLimit) and can be reset only once it
+//! is back inside). Following error and saturation are checked only while
+//! the controller tracks a reference (running or stopping).
 
 use crate::hal::SensorErrorKind;
 use gearbot_core::model::Range;

@@ -1,0 +1,132 @@
+//! Controller plumbing: N = 6, telemetry policies, modes, the queue.
+
+use gearbot_core::algorithm::gravity_torques;
+use gearbot_core::presets::puma560;
+use gearbot_core::Data;
+use gearbot_fw::control::{CommandError, PdGains};
+use gearbot_fw::hal::{
+    ActuatorErrorKind, Applied, JointActuator, JointSensor, JointState, SensorErrorKind,
+};
+use gearbot_fw::telemetry::{Overflow, Sample, Telemetry};
+use gearbot_fw::trajectory::{JointMove, Profile, PushError};
+use gearbot_fw::{ControlMode, Controller, ControllerConfig, SafetyState};
+
+#[derive(Clone, Copy, Default)]
+struct Fixed(f32);
+impl JointSensor for Fixed {
+    type Error = SensorErrorKind;
+    fn read(&mut self) -> Result<JointState, SensorErrorKind> {
+        Ok(JointState {
+            position: self.0,
+            velocity: 0.0,
+        })
+    }
+}
+#[derive(Clone, Copy, Default)]
+struct Sink(f32);
+impl JointActuator for Sink {
+    type Error = ActuatorErrorKind;
+    fn set_torque(&mut self, tau: f32, _: f32) -> Result<Applied, ActuatorErrorKind> {
+        self.0 = tau;
+        Ok(Applied {
+            torque: tau,
+            saturation: Default::default(),
+        })
+    }
+    fn disable(&mut self) -> Result<(), ActuatorErrorKind> {
+        self.0 = 0.0;
+        Ok(())
+    }
+}
+
+#[test]
+fn puma560_six_joints_hold_on_gravity_torques() {
+    let q = [0.1, 0.5, -0.4, 0.2, 0.3, -0.1];
+    let model = puma560::<f32>().unwrap();
+    let g = *gravity_torques(&model, &mut Data::new(), &q);
+    let mut config = ControllerConfig::computed_torque(model, 1e-3, 40.0);
+    config.telemetry = (Overflow::OverwriteOldest, 10);
+    let mut ctl: Controller<6, 4, 8> = Controller::new(config).unwrap();
+    let mut sensors = q.map(Fixed);
+    let mut drives = [Sink::default(); 6];
+    // Disarmed: drives stay off.
+    let s = ctl.step(&mut sensors, &mut drives, 0);
+    assert_eq!(s.state, SafetyState::Disarmed);
+    assert!(drives.iter().all(|d| d.0 == 0.0));
+    ctl.arm().unwrap();
+    assert_eq!(ctl.arm(), Err(CommandError::Running));
+    for _ in 0..200 {
+        let s = ctl.step(&mut sensors, &mut drives, 0);
+        assert_eq!(s.state, SafetyState::Running);
+        // At rest on the reference: the command is the gravity torque.
+        for j in 0..6 {
+            assert!(
+                (s.tau[j] - g[j]).abs() < 1e-3 * g[j].abs().max(1.0),
+                "{j}: {} vs {}",
+                s.tau[j],
+                g[j]
+            );
+        }
+    }
+    // Telemetry: every 10th step, the last 8 kept.
+    assert_eq!(ctl.telemetry().len(), 8);
+    let steps: Vec<u32> = ctl.telemetry().iter().map(|s| s.step).collect();
+    assert_eq!(steps, (13..=20).map(|k| k * 10).collect::<Vec<_>>());
+    assert!(ctl.telemetry().dropped() > 0);
+    ctl.disarm();
+    ctl.step(&mut sensors, &mut drives, 0);
+    assert!(drives.iter().all(|d| d.0 == 0.0));
+}
+
+#[test]
+fn telemetry_refuse_policy_keeps_the_first_samples() {
+    let sample = |step| Sample {
+        step,
+        q: [0.0],
+        qd: [0.0],
+        q_ref: [0.0],
+        tau: [0.0],
+        state: SafetyState::Running,
+        faults: Default::default(),
+    };
+    let mut t: Telemetry<1, 3> = Telemetry::new(Overflow::Refuse, 0);
+    for k in 0..5 {
+        t.record(sample(k));
+    }
+    assert_eq!(t.iter().map(|s| s.step).collect::<Vec<_>>(), vec![0, 1, 2]);
+    assert_eq!(t.dropped(), 2);
+    assert_eq!(t.pop().unwrap().step, 0);
+    t.record(sample(9));
+    assert_eq!(t.iter().map(|s| s.step).collect::<Vec<_>>(), vec![1, 2, 9]);
+}
+
+#[test]
+fn queue_refusal_and_mode_switch() {
+    let model = gearbot_core::presets::planar_2r::<f32>(3).unwrap();
+    let mut ctl: Controller<2, 1> =
+        Controller::new(ControllerConfig::computed_torque(model, 1e-3, 30.0)).unwrap();
+    let m = JointMove {
+        target: [0.1, 0.1],
+        duration: 0.5,
+        profile: Profile::Quintic,
+    };
+    ctl.push_move(m).unwrap();
+    assert_eq!(ctl.push_move(m), Err(PushError::Full(m)));
+    assert_eq!(ctl.queue_status(), (1, true));
+    let pd = PdGains {
+        kp: [100.0; 2],
+        kd: [10.0; 2],
+    };
+    ctl.set_mode(ControlMode::Pd(pd)).unwrap();
+    let bad = PdGains {
+        kp: [-1.0, 1.0],
+        kd: [0.0; 2],
+    };
+    assert!(ctl.set_mode(ControlMode::GravityPd(bad)).is_err());
+    // PD at rest on the reference commands nothing.
+    ctl.arm().unwrap();
+    let mut sensors = [Fixed(0.0); 2];
+    let mut drives = [Sink::default(); 2];
+    let s = ctl.step(&mut sensors, &mut drives, 0);
+    assert_eq!(s.tau, [0.0, 0.0]);
+}
