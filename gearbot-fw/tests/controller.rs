@@ -59,13 +59,8 @@ fn puma560_six_joints_hold_on_gravity_torques() {
         let s = ctl.step(&mut sensors, &mut drives, 0);
         assert_eq!(s.state, SafetyState::Running);
         // At rest on the reference: the command is the gravity torque.
-        for j in 0..6 {
-            assert!(
-                (s.tau[j] - g[j]).abs() < 1e-3 * g[j].abs().max(1.0),
-                "{j}: {} vs {}",
-                s.tau[j],
-                g[j]
-            );
+        for (t, gj) in s.tau.iter().zip(g.iter()) {
+            assert!((t - gj).abs() < 1e-3 * gj.abs().max(1.0), "{t} vs {gj}");
         }
     }
     // Telemetry: every 10th step, the last 8 kept.
