@@ -12,16 +12,20 @@
 //! `f32` path therefore uses [`sin_cos_f32`], a Cody–Waite reduction and
 //! minimax polynomials entirely in `f32` (max error 1.2e-7 for |x| ≤ 6400
 //! rad, held by the tests). With the `micromath` feature, `f32`'s `sin`,
-//! `cos`, `atan2` and `sqrt` use micromath's approximations instead, which
-//! are faster still; their accuracy, held by `tests/micromath_accuracy.rs`:
+//! `cos` and `atan2` use micromath's approximations instead, which are
+//! faster still; their accuracy, measured by `tests/micromath_accuracy.rs`
+//! (maxima 1.09e-3, 1.09e-3 and 2.83e-3) and held there to:
 //!
 //! | function | max abs error on the tested range |
 //! |---|---|
 //! | `sin`, `cos` (|x| ≤ 4π) | ≤ 1.2e-3 |
-//! | `atan2` | ≤ 5e-3 rad |
-//! | `sqrt` (1e-6 … 1e6, relative) | ≤ 1e-3 |
+//! | `atan2` (every direction, radii 1e-3 … 1e4) | ≤ 3e-3 rad |
 //!
-//! `tanh`, `exp` and `acos` always come from libm.
+//! `sqrt` always comes from libm (correctly rounded), also with the feature:
+//! micromath's bit-trick square root is off by up to 6.1 % (measured), which
+//! would break the Cholesky factor of forward dynamics (`L Lᵀ ≠ M` on the
+//! diagonal) and the orthonormality of the frames built from URDF axes.
+//! `sqrt`, `tanh`, `exp` and `acos` always come from libm.
 
 use core::fmt::{Debug, Display};
 use core::ops::{Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Sub, SubAssign};
@@ -198,7 +202,6 @@ impl Real for f32 {
     fn atan2(self, x: Self) -> Self {
         libm::atan2f(self, x)
     }
-    #[cfg(not(feature = "micromath"))]
     #[inline]
     fn sqrt(self) -> Self {
         libm::sqrtf(self)
@@ -217,11 +220,6 @@ impl Real for f32 {
     #[inline]
     fn atan2(self, x: Self) -> Self {
         micromath::F32Ext::atan2(self, x)
-    }
-    #[cfg(feature = "micromath")]
-    #[inline]
-    fn sqrt(self) -> Self {
-        micromath::F32Ext::sqrt(self)
     }
     #[inline]
     fn acos(self) -> Self {
