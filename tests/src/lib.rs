@@ -126,6 +126,11 @@ pub fn max_abs(a: &[f64]) -> f64 {
 
 /// `true` when gearbot-core's `f32` trig comes from micromath (the feature
 /// may be switched on by workspace feature unification from any crate).
+/// Detected by an error far above any `f32` rounding (micromath's sine is
+/// off by ~1e-3 rad, gearbot-core's own `f32` kernel by ~1e-7).
 pub fn micromath_active() -> bool {
-    <f32 as Real>::sin(0.5) != libm::sinf(0.5) || <f32 as Real>::cos(0.5) != libm::cosf(0.5)
+    (0..64).any(|i| {
+        let x = 0.1 * i as f32;
+        (f64::from(<f32 as Real>::sin(x)) - f64::from(x).sin()).abs() > 1e-5
+    })
 }

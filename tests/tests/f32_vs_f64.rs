@@ -7,8 +7,9 @@
 //! values, so the comparison measures the arithmetic, not the input
 //! rounding. If gearbot-core's `micromath` feature is on (feature
 //! unification can switch it on from any crate of the build), `f32`
-//! trigonometry is approximate and the bound becomes `2e-2 · S` — the
-//! `sin`/`cos` error bound of `scalar`'s table carried through a chain.
+//! trigonometry is approximate and the bound becomes `3e-2 · S`: the 1.2e-3
+//! absolute `sin`/`cos` error of `scalar`'s table, carried through the
+//! chain (measured worst 1.4e-2 · S).
 
 use gearbot_core::algorithm::{crba, gravity_torques, nonlinear_effects, rnea};
 use gearbot_core::model::RobotSpec;
@@ -19,7 +20,7 @@ use gearbot_tests::{cast_spec, max_abs, micromath_active};
 
 fn tolerance() -> f64 {
     if micromath_active() {
-        2e-2
+        3e-2
     } else {
         1e-5
     }
