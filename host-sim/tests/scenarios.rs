@@ -1,0 +1,263 @@
+//! Closed-loop scenarios: the firmware (Controller, drivers, encoders)
+//! against the simulated arm. Each runs a shipped file from `scenarios/`.
+
+mod common;
+use gearbot_fw::SafetyState;
+use host_sim::scenario::{self, Scenario};
+use host_sim::sim::{self, RunOutput};
+use std::path::{Path, PathBuf};
+
+fn file(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios")
+        .join(format!("{name}.toml"))
+}
+
+fn run(name: &str) -> RunOutput {
+    let r = scenario::load(Some(&file(name))).unwrap_or_else(|e| panic!("{e}"));
+    sim::run(&r, false).unwrap()
+}
+
+/// Largest |error| of joint `j` over the rows with `t` in `[from, to]`.
+fn peak_error(out: &RunOutput, j: usize, from: f64, to: f64) -> f64 {
+    let t = out.log.column("t").unwrap();
+    let e = out.log.column(&format!("error{}", j + 1)).unwrap();
+    t.iter()
+        .zip(&e)
+        .filter(|(t, _)| **t >= from && **t <= to)
+        .map(|(_, e)| e.abs())
+        .fold(0.0, f64::max)
+}
+
+/// The stated bound of the README: on the default scenario (AS5047P on the
+/// motor, 2:1 sun-to-ring ratio, so 1 LSB = 0.19 mrad of joint angle) the
+/// true tracking error stays under 2 mrad peak and 1 mrad RMS on both
+/// joints, no drive saturates and no fault trips.
+#[test]
+fn default_scenario_tracks_within_bound() {
+    let out = run("default");
+    let s = &out.summary;
+    assert_eq!(s.final_state, SafetyState::Running, "{}", s.text());
+    assert!(s.first_fault.is_none(), "{}", s.text());
+    for j in &s.joints {
+        assert!(j.peak_error < 2e-3, "{}", s.text());
+        assert!(j.rms_error < 1e-3, "{}", s.text());
+        assert_eq!(j.saturation_steps, 0, "{}", s.text());
+    }
+    assert!((s.sim_time - 1.5).abs() < 1e-9);
+    // The built-in default equals the shipped file.
+    let builtin = scenario::load(None).unwrap();
+    let shipped = scenario::load(Some(&file("default"))).unwrap();
+    assert_eq!(builtin.scenario.trajectory, shipped.scenario.trajectory);
+    assert_eq!(builtin.spec, shipped.spec);
+}
+
+#[test]
+fn payload_change_recovers() {
+    let out = run("payload_change");
+    let s = &out.summary;
+    assert!(s.first_fault.is_none(), "{}", s.text());
+    // Before the payload: as the default.
+    for j in 0..2 {
+        assert!(peak_error(&out, j, 0.0, 0.39) < 2e-3);
+    }
+    // After it: bounded well inside the following-error limit (0.1 rad), and
+    // settled at the end to the steady offset of the unmodelled gravity
+    // (Δg / (Kp M), no integrator in computed torque): under 15 mrad.
+    for j in 0..2 {
+        assert!(peak_error(&out, j, 0.4, 1.5) < 0.05, "{}", s.text());
+        assert!(peak_error(&out, j, 1.3, 1.5) < 15e-3, "{}", s.text());
+    }
+}
+
+#[test]
+fn disturbance_recovers() {
+    let out = run("disturbance");
+    let s = &out.summary;
+    assert!(s.first_fault.is_none(), "{}", s.text());
+    let during = (0..2)
+        .map(|j| peak_error(&out, j, 0.4, 0.6))
+        .fold(0.0, f64::max);
+    assert!(during > 5e-3, "the disturbance must show: {during}");
+    for j in 0..2 {
+        // Back to the undisturbed level after the disturbance is gone.
+        assert!(peak_error(&out, j, 0.8, 1.5) < 2e-3, "{}", s.text());
+    }
+}
+
+#[test]
+fn quadrature_with_command_delay_tracks() {
+    let out = run("quadrature");
+    let s = &out.summary;
+    assert!(s.first_fault.is_none(), "{}", s.text());
+    for j in &s.joints {
+        assert!(j.peak_error < 5e-3, "{}", s.text());
+    }
+}
+
+#[test]
+fn seed_reproduces_and_changes_noise() {
+    let path = file("noisy_encoder");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let a = sim::run(&scenario::load(Some(&path)).unwrap(), false).unwrap();
+    let b = sim::run(&scenario::load(Some(&path)).unwrap(), false).unwrap();
+    assert_eq!(a.log.rows, b.log.rows, "same seed, same run");
+    let other = text.replace("seed = 1", "seed = 2");
+    let sc = Scenario::parse(&path, &other)
+        .unwrap()
+        .resolve(&path, &other)
+        .unwrap();
+    let c = sim::run(&sc, false).unwrap();
+    assert_ne!(a.log.rows, c.log.rows, "another seed, other noise");
+    assert!(c.summary.first_fault.is_none(), "{}", c.summary.text());
+}
+
+/// `resolve` writes a scenario that reproduces the run exactly.
+#[test]
+fn resolved_scenario_reproduces_the_run() {
+    let r = scenario::load(Some(&file("payload_change"))).unwrap();
+    let text = host_sim::cli::resolved_text(&r);
+    let p = Path::new("resolved.toml");
+    let again = Scenario::parse(p, &text)
+        .unwrap()
+        .resolve(p, &text)
+        .unwrap();
+    assert_eq!(again.scenario, r.scenario, "resolving is idempotent");
+    assert_eq!(again.spec, r.spec);
+    let (a, b) = (
+        sim::run(&r, false).unwrap(),
+        sim::run(&again, false).unwrap(),
+    );
+    assert_eq!(a.log.rows, b.log.rows);
+}
+
+/// Each injected fault ends in the supervisor's stated reaction, seen in
+/// the log: the fault's bit in the `faults` column, and the `state` column
+/// going Running → (Stopping →) TorqueOff.
+struct Expect {
+    scenario: &'static str,
+    first: &'static str,
+    /// Controlled stop (state 2) before torque off, or torque off at once.
+    controlled_stop: bool,
+    /// The fault must trip within this time after its injection at 0.3 s.
+    within: f64,
+}
+
+const FAULTS: [Expect; 8] = [
+    Expect {
+        scenario: "fault_encoder_parity",
+        first: "Sensor (joint 2) [Parity]",
+        controlled_stop: false,
+        within: 0.004,
+    },
+    Expect {
+        scenario: "fault_encoder_error_flag",
+        first: "Sensor (joint 1) [ErrorFlag]",
+        controlled_stop: false,
+        within: 0.004,
+    },
+    Expect {
+        scenario: "fault_spi_failure",
+        first: "Sensor (joint 1) [Bus]",
+        controlled_stop: false,
+        within: 0.004,
+    },
+    Expect {
+        scenario: "fault_encoder_freeze",
+        first: "FollowingError (joint 2)",
+        controlled_stop: true,
+        within: 0.3,
+    },
+    Expect {
+        scenario: "fault_encoder_jump",
+        first: "Overspeed (joint 1)",
+        controlled_stop: true,
+        within: 0.01,
+    },
+    Expect {
+        scenario: "fault_supply_sag",
+        first: "TorqueSaturation (joint 1)",
+        controlled_stop: false,
+        within: 0.2,
+    },
+    Expect {
+        scenario: "fault_setpoint_timeout",
+        first: "SetpointTimeout",
+        controlled_stop: true,
+        within: 0.022,
+    },
+    Expect {
+        scenario: "fault_deadline_overrun",
+        first: "DeadlineOverrun",
+        controlled_stop: true,
+        within: 0.004,
+    },
+];
+
+fn fault_bit(name: &str) -> u16 {
+    let kind = name.split(' ').next().unwrap();
+    let (k, _) = host_sim::sim::FAULT_KINDS
+        .iter()
+        .find(|(_, n)| *n == kind)
+        .unwrap();
+    1 << (*k as u8)
+}
+
+#[test]
+fn every_fault_ends_in_its_reaction() {
+    for e in &FAULTS {
+        let out = run(e.scenario);
+        let s = &out.summary;
+        let (t_fault, first) = s
+            .first_fault
+            .clone()
+            .unwrap_or_else(|| panic!("{}: no fault\n{}", e.scenario, s.text()));
+        assert_eq!(first, e.first, "{}", e.scenario);
+        assert!(
+            t_fault >= 0.3 && t_fault <= 0.3 + e.within,
+            "{}: tripped at {t_fault}",
+            e.scenario
+        );
+        assert_eq!(s.final_state, SafetyState::TorqueOff, "{}", e.scenario);
+        // In the log.
+        let t = out.log.column("t").unwrap();
+        let faults = out.log.column("faults").unwrap();
+        let state = out.log.column("state").unwrap();
+        let bit = fault_bit(e.first);
+        let k = faults.iter().position(|f| (*f as u16) & bit != 0).unwrap();
+        assert!((t[k] - t_fault).abs() < 1e-9, "{}", e.scenario);
+        assert!(
+            state[..k].iter().all(|s| *s == 1.0),
+            "{}: running before the fault",
+            e.scenario
+        );
+        // Latched: the bit stays set to the end.
+        assert!(
+            faults[k..].iter().all(|f| (*f as u16) & bit != 0),
+            "{}: latched",
+            e.scenario
+        );
+        let after: Vec<f64> = state[k..].to_vec();
+        if e.controlled_stop {
+            assert_eq!(after[0], 2.0, "{}: controlled stop first", e.scenario);
+            let off = after
+                .iter()
+                .position(|s| *s == 3.0)
+                .expect("then torque off");
+            assert!(after[..off].iter().all(|s| *s == 2.0), "{}", e.scenario);
+        } else {
+            assert_eq!(after[0], 3.0, "{}: torque off at once", e.scenario);
+        }
+        assert_eq!(*after.last().unwrap(), 3.0, "{}: stays off", e.scenario);
+        // Torque off means zero duty on every bridge.
+        let off = k + after.iter().position(|s| *s == 3.0).unwrap();
+        for j in 1..=2 {
+            let duty = out.log.column(&format!("duty{j}")).unwrap();
+            assert!(
+                duty[off + 1..].iter().all(|d| *d == 0.0),
+                "{}: bridge {j} off",
+                e.scenario
+            );
+        }
+    }
+}
