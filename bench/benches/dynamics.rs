@@ -13,16 +13,41 @@ fn algorithms<T: Real, const N: usize>(c: &mut Criterion, robot: &str, spec: &Ro
     let model: Model<T, N> = build(spec);
     let mut data = Data::new();
     let (q, qd, qdd) = state::<T, N>();
-    let smooth = CoulombModel::Smooth { velocity_scale: T::from_f64(0.01) };
+    let smooth = CoulombModel::Smooth {
+        velocity_scale: T::from_f64(0.01),
+    };
     let mut g = c.benchmark_group(format!("{robot}/{ty}"));
     g.bench_function("inverse_dynamics", |b| {
-        b.iter(|| *inverse_dynamics(&model, &mut data, black_box(&q), black_box(&qd), black_box(&qdd), CoulombModel::Exact))
+        b.iter(|| {
+            *inverse_dynamics(
+                &model,
+                &mut data,
+                black_box(&q),
+                black_box(&qd),
+                black_box(&qdd),
+                CoulombModel::Exact,
+            )
+        })
     });
-    g.bench_function("mass_matrix", |b| b.iter(|| *crba(&model, &mut data, black_box(&q))));
-    g.bench_function("nonlinear_effects", |b| b.iter(|| *nonlinear_effects(&model, &mut data, black_box(&q), black_box(&qd))));
+    g.bench_function("mass_matrix", |b| {
+        b.iter(|| *crba(&model, &mut data, black_box(&q)))
+    });
+    g.bench_function("nonlinear_effects", |b| {
+        b.iter(|| *nonlinear_effects(&model, &mut data, black_box(&q), black_box(&qd)))
+    });
     let tau = *inverse_dynamics(&model, &mut data, &q, &qd, &qdd, smooth);
     g.bench_function("forward_dynamics", |b| {
-        b.iter(|| forward_dynamics(&model, &mut data, black_box(&q), black_box(&qd), black_box(&tau), smooth).map(|x| *x))
+        b.iter(|| {
+            forward_dynamics(
+                &model,
+                &mut data,
+                black_box(&q),
+                black_box(&qd),
+                black_box(&tau),
+                smooth,
+            )
+            .map(|x| *x)
+        })
     });
     g.finish();
 }
@@ -36,13 +61,28 @@ fn per_robot(c: &mut Criterion) {
     algorithms::<f64, 7>(c, "arm7", &arm7_spec());
 }
 
-fn chain_id<T: Real, const N: usize>(g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>) {
+fn chain_id<T: Real, const N: usize>(
+    g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+) {
     let model: Model<T, N> = build(&chain_spec());
     let mut data = Data::new();
     let (q, qd, qdd) = state::<T, N>();
-    g.bench_with_input(BenchmarkId::new(core::any::type_name::<T>(), N), &N, |b, _| {
-        b.iter(|| *inverse_dynamics(&model, &mut data, black_box(&q), black_box(&qd), black_box(&qdd), CoulombModel::Exact))
-    });
+    g.bench_with_input(
+        BenchmarkId::new(core::any::type_name::<T>(), N),
+        &N,
+        |b, _| {
+            b.iter(|| {
+                *inverse_dynamics(
+                    &model,
+                    &mut data,
+                    black_box(&q),
+                    black_box(&qd),
+                    black_box(&qdd),
+                    CoulombModel::Exact,
+                )
+            })
+        },
+    );
 }
 
 fn scaling(c: &mut Criterion) {

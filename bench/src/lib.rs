@@ -26,26 +26,54 @@ pub fn arm7_spec<T: Real>() -> RobotSpec<T, 7> {
 /// the inboard link.
 pub fn chain_spec<T: Real, const N: usize>() -> RobotSpec<T, N> {
     use core::f64::consts::FRAC_PI_2 as H;
-    chain(|j| (if j % 2 == 0 { H } else { -H }, 0.05, 0.1, 1.0, 50.0), T::from_f64)
+    chain(
+        |j| (if j % 2 == 0 { H } else { -H }, 0.05, 0.1, 1.0, 50.0),
+        T::from_f64,
+    )
 }
 
-fn chain<T: Real, const N: usize>(row: impl Fn(usize) -> (f64, f64, f64, f64, f64), f: fn(f64) -> T) -> RobotSpec<T, N> {
+fn chain<T: Real, const N: usize>(
+    row: impl Fn(usize) -> (f64, f64, f64, f64, f64),
+    f: fn(f64) -> T,
+) -> RobotSpec<T, N> {
     let joint = |j: usize| {
         let (alpha, d, a, _, _) = row(j);
         JointSpec {
             kind: JointKind::Revolute,
-            geometry: Geometry::Dh { a: f(a), alpha: f(alpha), d: f(d), theta: T::ZERO },
+            geometry: Geometry::Dh {
+                a: f(a),
+                alpha: f(alpha),
+                d: f(d),
+                theta: T::ZERO,
+            },
             limits: Limits::default(),
-            friction: Friction { viscous: f(0.5), coulomb_positive: f(1.0), coulomb_negative: f(1.2), load: None },
+            friction: Friction {
+                viscous: f(0.5),
+                coulomb_positive: f(1.0),
+                coulomb_negative: f(1.2),
+                load: None,
+            },
         }
     };
     let link = |j: usize| {
         let m = row(j).3;
-        MassProperties::new(f(m), [f(0.01), f(-0.02), f(0.03)], [f(0.02 * m), f(0.025 * m), f(0.015 * m)])
+        MassProperties::new(
+            f(m),
+            [f(0.01), f(-0.02), f(0.03)],
+            [f(0.02 * m), f(0.025 * m), f(0.015 * m)],
+        )
     };
     let actuator = |j: usize| {
         let k = row(j).4;
-        Actuator::geared_motor(f(k), RotorElement::motor(Carrier::Inboard, f(k), [T::ZERO, T::ZERO, T::ONE], f(1.2e-4)))
+        Actuator::geared_motor(
+            f(k),
+            RotorElement::motor(
+                Carrier::Inboard,
+                f(k),
+                [T::ZERO, T::ZERO, T::ONE],
+                f(1.2e-4),
+            ),
+        )
     };
     RobotSpec {
         joints: core::array::from_fn(joint),
@@ -59,7 +87,11 @@ fn chain<T: Real, const N: usize>(row: impl Fn(usize) -> (f64, f64, f64, f64, f6
 /// A deterministic, varied joint state for benchmarks: `(q, qd, qdd)`.
 pub fn state<T: Real, const N: usize>() -> ([T; N], [T; N], [T; N]) {
     let f = |i: usize, s: f64| T::from_f64(s * (0.3 + 0.17 * i as f64).sin());
-    (core::array::from_fn(|i| f(i, 1.0)), core::array::from_fn(|i| f(i + 3, 2.0)), core::array::from_fn(|i| f(i + 7, 4.0)))
+    (
+        core::array::from_fn(|i| f(i, 1.0)),
+        core::array::from_fn(|i| f(i + 3, 2.0)),
+        core::array::from_fn(|i| f(i + 7, 4.0)),
+    )
 }
 
 /// Builds a model, panicking on an invalid fixture (benchmarks only).
