@@ -46,7 +46,7 @@ fn algorithms<T: Real, const N: usize>(c: &mut Criterion, robot: &str, spec: &Ro
                 black_box(&tau),
                 smooth,
             )
-            .map(|x| *x)
+            .copied()
         })
     });
     g.finish();
