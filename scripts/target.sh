@@ -289,7 +289,7 @@ cmd_board() {
     say "STM32F4 board example (boards/stm32f4)"
     [ -d boards/stm32f4 ] || die "boards/stm32f4 is missing"
     tcargo "$root/boards/stm32f4" build --release -q --locked || die "boards/stm32f4 does not build"
-    llvm-size-22 "$(tdir)/$TARGET/release/gearbot-stm32f4" | sed 's/^/    /'
+    (cd "$(tdir)" && llvm-size-22 "$TARGET/release/gearbot-stm32f4") | sed 's/^/    /'
 }
 
 case $cmd in
