@@ -446,8 +446,10 @@ fn z_axis() -> [f64; 3] {
 }
 
 /// A robot with a run-time joint count: one variant per supported `N`.
+// The variants are plain data built once per run and passed by reference:
+// boxing them would buy nothing.
 #[derive(Clone, Debug, PartialEq)]
-#[allow(missing_docs)]
+#[allow(missing_docs, clippy::large_enum_variant)]
 pub enum AnySpec {
     J1(RobotSpec<f64, 1>),
     J2(RobotSpec<f64, 2>),

@@ -398,10 +398,10 @@ pub fn compare_planets() -> Result<Vec<PlanetCase>> {
                 let (q, qd, qdd) = (arr::<2>(&r.q), arr::<2>(&r.qd), arr::<2>(&r.qdd));
                 let tau = *inverse_dynamics(&model, &mut data, &q, &qd, &qdd, CoulombModel::Off);
                 let e = kinetic_energy(&model, &mut data, &q, &qd);
-                for j in 0..2 {
-                    case.peak_torque[j] = case.peak_torque[j].max(tau[j].abs());
-                    case.rms_torque[j] += tau[j] * tau[j];
-                    case.peak_link_energy[j] = case.peak_link_energy[j].max(e.links[j]);
+                for (j, (t, l)) in tau.iter().zip(e.links).enumerate() {
+                    case.peak_torque[j] = case.peak_torque[j].max(t.abs());
+                    case.rms_torque[j] += t * t;
+                    case.peak_link_energy[j] = case.peak_link_energy[j].max(l);
                 }
                 case.peak_energy = case.peak_energy.max(e.total);
                 case.series

@@ -1,0 +1,111 @@
+//! The simulated peripherals at the protocol level, read by the firmware's
+//! real drivers.
+
+use embedded_hal::spi::SpiDevice;
+use gearbot_fw::drivers::{As5047p, As5047pError, QuadratureEncoder};
+use gearbot_fw::hal::{JointSensor, MotorEncoder};
+use gearbot_fw::sensing::{JointEncoder, JointEncoderConfig, ObserverConfig, SpeedOutput};
+use host_sim::hw::{EncoderFault, SimAs5047p, SimCounter};
+use std::f64::consts::TAU;
+
+fn even(frame: u16) -> bool {
+    frame.count_ones() % 2 == 0
+}
+
+#[test]
+fn as5047p_frames_carry_parity_flag_and_angle() {
+    let angle = 1.234;
+    let (mut dev, state) = SimAs5047p::new(angle, 0.0, 1);
+    let expect = (angle / TAU * 16384.0).floor() as u16;
+    // ANGLECOM read command (0xFFFF: parity 1, read 1, address 0x3FFF).
+    let mut f = [0xFFFFu16];
+    dev.transfer_in_place(&mut f).unwrap(); // reply to nothing yet
+    let mut f = [0xFFFFu16];
+    dev.transfer_in_place(&mut f).unwrap();
+    assert!(even(f[0]), "even parity over 16 bits: {:#06x}", f[0]);
+    assert_eq!(f[0] & 0x4000, 0, "no error flag");
+    assert_eq!(f[0] & 0x3FFF, expect);
+    // A command with bad parity: the next reply carries the error flag,
+    // and ERRFL then reports a parity error (bit 2), and clears.
+    let mut f = [0x7FFFu16];
+    dev.transfer_in_place(&mut f).unwrap();
+    let mut f = [0x4001u16]; // read ERRFL (parity: 0x4001 has 2 ones -> bit 15 clear)
+    dev.transfer_in_place(&mut f).unwrap();
+    assert!(
+        even(f[0]) && f[0] & 0x4000 != 0,
+        "flagged reply {:#06x}",
+        f[0]
+    );
+    let mut f = [0x0000u16];
+    dev.transfer_in_place(&mut f).unwrap();
+    assert_eq!(f[0] & 0x3FFF, 0b100, "ERRFL parity bit");
+    // Through the firmware's driver.
+    let mut drv = As5047p::new(dev);
+    assert_eq!(drv.read_angle().unwrap(), expect);
+    assert_eq!(drv.raw_bits(), 14);
+    state.borrow_mut().fault = EncoderFault::Parity;
+    assert!(matches!(drv.read_angle(), Err(As5047pError::Parity { .. })));
+    state.borrow_mut().fault = EncoderFault::ErrorFlag;
+    assert!(matches!(
+        drv.read_angle(),
+        Err(As5047pError::ErrorFlag { .. })
+    ));
+    state.borrow_mut().fault = EncoderFault::SpiFailure;
+    assert!(matches!(drv.read_angle(), Err(As5047pError::Spi(_))));
+    state.borrow_mut().fault = EncoderFault::None;
+    state.borrow_mut().angle = -0.5; // wraps into 0..16384
+    let want = ((-0.5 / TAU * 16384.0).floor() as i64).rem_euclid(16384) as u16;
+    assert_eq!(drv.read_angle().unwrap(), want);
+}
+
+#[test]
+fn quantization_noise_and_freeze() {
+    let (dev, state) = SimAs5047p::new(0.7, 3.0, 42);
+    let mut drv = As5047p::new(dev);
+    let base = (0.7 / TAU * 16384.0).floor() as i64;
+    let reads: Vec<i64> = (0..200)
+        .map(|_| i64::from(drv.read_angle().unwrap()))
+        .collect();
+    let mean = reads.iter().sum::<i64>() as f64 / reads.len() as f64;
+    assert!(
+        (mean - base as f64).abs() < 1.5,
+        "noise is zero-mean: {mean} vs {base}"
+    );
+    assert!(reads.iter().any(|r| *r != reads[0]), "noise shows");
+    state.borrow_mut().fault = EncoderFault::Freeze;
+    let a = drv.read_angle().unwrap();
+    state.borrow_mut().angle = 2.0;
+    assert_eq!(drv.read_angle().unwrap(), a, "frozen");
+}
+
+/// Many motor turns through the 16-bit counter: the firmware's multi-turn
+/// tracking and gear ratio give the joint angle to one count.
+#[test]
+fn quadrature_counter_wraps_and_unwraps() {
+    let (dev, state) = SimCounter::new(0.0, 4096);
+    let cfg = JointEncoderConfig {
+        counts_per_motor_rev: 4096,
+        gear_ratio: -50.0,
+        zero_offset: 0,
+        observer: ObserverConfig {
+            bandwidth: 100.0,
+            damping: 1.0,
+            period: 1e-3,
+            output: SpeedOutput::Rate,
+        },
+    };
+    let mut enc = JointEncoder::new(QuadratureEncoder::new(dev), cfg).unwrap();
+    // Joint from 0 to 3 rad: the motor turns -150 rad (~24 turns, 98 000
+    // counts: the 16-bit counter wraps more than once).
+    let mut last = 0.0f32;
+    for k in 0..=3000 {
+        let q = k as f64 * 1e-3;
+        state.borrow_mut().angle = -50.0 * q;
+        last = enc.read().unwrap().position;
+    }
+    let resolution = TAU / (4096.0 * 50.0);
+    assert!(
+        (f64::from(last) - 3.0).abs() < 2.0 * resolution + 1e-5,
+        "{last}"
+    );
+}
