@@ -3,6 +3,7 @@
 
 use crate::control::SafetyState;
 use crate::supervisor::FaultSet;
+use core::num::NonZeroU32;
 use heapless::Deque;
 
 /// One control step, as recorded.
@@ -42,7 +43,7 @@ pub enum Overflow {
 pub struct Telemetry<const N: usize, const CAP: usize> {
     buffer: Deque<Sample<N>, CAP>,
     overflow: Overflow,
-    decimation: u32,
+    decimation: NonZeroU32,
     dropped: u32,
 }
 
@@ -52,7 +53,10 @@ impl<const N: usize, const CAP: usize> Telemetry<N, CAP> {
         Self {
             buffer: Deque::new(),
             overflow,
-            decimation: if decimation == 0 { 1 } else { decimation },
+            decimation: match NonZeroU32::new(decimation) {
+                Some(d) => d,
+                None => NonZeroU32::MIN,
+            },
             dropped: 0,
         }
     }

@@ -432,7 +432,8 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
             {
                 if t.abs() > *lim {
                     *c = true;
-                    *t = t.clamp(-*lim, *lim);
+                    // Not `clamp`, which has a panic path; NaN never gets here.
+                    *t = if *t > 0.0 { *lim } else { -*lim };
                 }
             }
         }

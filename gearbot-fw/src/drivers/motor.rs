@@ -71,6 +71,18 @@ impl core::fmt::Display for MotorConfigError {
 }
 impl core::error::Error for MotorConfigError {}
 
+/// `x` limited to `[-limit, limit]` for a finite `x` and `limit > 0`,
+/// without `f32::clamp`'s panic path.
+fn clamp_symmetric(x: f32, limit: f32) -> f32 {
+    if x > limit {
+        limit
+    } else if x < -limit {
+        -limit
+    } else {
+        x
+    }
+}
+
 fn positive(x: f32) -> bool {
     x.is_finite() && x > 0.0
 }
@@ -241,12 +253,12 @@ where
         let i_wanted = tau_m / c.torque_constant;
         let i_max = c.current_limit;
         let current_sat = i_wanted.abs() > i_max;
-        let i = i_wanted.clamp(-i_max, i_max);
+        let i = clamp_symmetric(i_wanted, i_max);
         let emf = c.back_emf_constant * c.gear_ratio * qd;
         let v_wanted = c.resistance * i + emf;
         let v_max = c.supply_voltage;
         let voltage_sat = v_wanted.abs() > v_max;
-        let voltage = v_wanted.clamp(-v_max, v_max);
+        let voltage = clamp_symmetric(v_wanted, v_max);
         // Current that flows at the clamped voltage.
         let i_actual = if voltage_sat {
             (voltage - emf) / c.resistance

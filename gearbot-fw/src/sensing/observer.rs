@@ -113,7 +113,7 @@ impl TrackingObserver {
         let e: f32 = m.saturating_sub(p).saturating_to_num();
         self.velocity += self.ki * e * self.period;
         let step = (self.velocity + self.kp * e) * self.period;
-        self.position = Some(p.saturating_add(I48F16::saturating_from_num(step)));
+        self.position = Some(p.saturating_add(counts_fixed(step)));
         self.rate = self.velocity + self.kp * e;
         match self.output {
             SpeedOutput::Rate => self.rate,
@@ -127,7 +127,7 @@ impl TrackingObserver {
         self.rate = self.velocity;
         if let Some(p) = self.position {
             let step = self.velocity * self.period;
-            self.position = Some(p.saturating_add(I48F16::saturating_from_num(step)));
+            self.position = Some(p.saturating_add(counts_fixed(step)));
         }
         self.velocity
     }
@@ -154,4 +154,11 @@ impl TrackingObserver {
         self.velocity = 0.0;
         self.rate = 0.0;
     }
+}
+
+/// `x` counts as `I48F16` without a panic path: `fixed`'s float conversions
+/// panic on NaN, while `f32 as i64` saturates (NaN → 0).
+#[inline]
+fn counts_fixed(x: f32) -> I48F16 {
+    I48F16::from_bits((x * 65_536.0) as i64)
 }
