@@ -210,7 +210,7 @@ fn report(name: &str, r: &Run) {
 /// Measured (1 kHz control, 10 kHz RK4 plant, ω_n = 30 rad/s, observer
 /// 150 rad/s rate output, 16 384 counts per motor turn = 1.9e-4 rad per
 /// count at the joint): max joint error 2.9e-4 rad (1.5 counts), max tip
-/// error 3.0e-4 m, final tip error 8.2e-5 m, peak |τ| 337 N·m. Asserted:
+/// error 3.0e-4 m, final tip error 8.4e-5 m, peak |τ| 334 N·m. Asserted:
 /// 5e-4 rad, 5e-4 m, 2e-4 m.
 #[test]
 fn computed_torque_tracks_the_planar_2r_zero_jerk_move() {
