@@ -68,9 +68,10 @@ pub fn crba<'d, T: Real, const N: usize>(
     for j in 0..N {
         for s in model.spins(j) {
             data.mass_matrix[j][j] += s.h2;
-            let Some(c) = s.carrier else { continue };
+            let Some(c) = s.carrier.filter(|&c| c < N) else { continue };
             let mut a = s.axis;
-            for l in (0..=c).rev() {
+            // Every joint at or inboard of the carrier, outermost first.
+            for l in (0..N).rev().filter(|&l| l <= c) {
                 if model.bodies[l].kind == JointKind::Revolute {
                     let v = s.h1 * a.z;
                     data.mass_matrix[j][l] += v;

@@ -63,7 +63,7 @@ pub fn kinetic_energy<T: Real, const N: usize>(
     for j in 0..N {
         for s in model.spins(j) {
             let spin = T::HALF * s.h2 * qd[j] * qd[j];
-            match s.carrier {
+            match s.carrier.filter(|&c| c < N) {
                 Some(c) => links[c] += s.h1 * qd[j] * s.axis.dot(data.w[c]) + spin,
                 None => base += spin,
             }

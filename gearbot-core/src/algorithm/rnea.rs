@@ -90,7 +90,9 @@ pub(crate) fn rnea_with_gravity<T: Real, const N: usize>(
     for j in 0..N {
         let mut tau_spin = T::ZERO;
         for s in model.spins(j) {
-            match s.carrier {
+            // Carriers are validated to be links of the chain; the filter
+            // lets the compiler drop the bounds checks below.
+            match s.carrier.filter(|&c| c < N) {
                 Some(c) => {
                     let (w_c, dw_c) = (data.w[c], data.dw[c]);
                     data.spin_moment[c] +=

@@ -261,7 +261,12 @@ impl<T: Real, const N: usize> Model<T, N> {
     }
     /// Spin groups driven by joint `j`.
     pub fn spins(&self, j: usize) -> &[Spin<T>] {
-        &self.spins[j][..usize::from(self.spin_count[j])]
+        // `get` rather than indexing: the hot loops call this, and the release
+        // firmware is checked to contain no panic path.
+        match (self.spins.get(j), self.spin_count.get(j)) {
+            (Some(groups), Some(&n)) => groups.get(..usize::from(n)).unwrap_or(&[]),
+            _ => &[],
+        }
     }
     /// Joint `j`'s friction.
     pub fn friction(&self, j: usize) -> &Friction<T> {
