@@ -46,6 +46,9 @@ fn ry(a: f64) -> Matrix3<f64> {
     rot_axis(&Vector3::y(), a)
 }
 
+/// A joint axis in the base frame: unit direction and a point on it.
+pub type Axis = (Vector3<f64>, Vector3<f64>);
+
 /// A rigid transform: a point `p` of the child maps to `rot p + pos`.
 #[derive(Clone, Copy, Debug)]
 pub struct Frame {
@@ -332,21 +335,19 @@ impl<const N: usize> Lagrange<N> {
         let u = a.cross(&helper).normalize();
         let v = a.cross(&u);
         let mut new = Vec::new();
-        let spinning = |link, mass, com, inertia, spin: f64, orbit: f64| {
-            Body {
-                link,
-                mass,
-                com,
-                inertia,
-                drive: Some(Drive {
-                    joint,
-                    axis: a,
-                    centre: c,
-                    spin,
-                    orbit,
-                }),
-                source: Source::Actuator(joint),
-            }
+        let spinning = |link, mass, com, inertia, spin: f64, orbit: f64| Body {
+            link,
+            mass,
+            com,
+            inertia,
+            drive: Some(Drive {
+                joint,
+                axis: a,
+                centre: c,
+                spin,
+                orbit,
+            }),
+            source: Source::Actuator(joint),
         };
         let welded = |mass, inertia| Body {
             link: Some(joint),
@@ -394,19 +395,40 @@ impl<const N: usize> Lagrange<N> {
                 if output_is(which) {
                     new.push(welded(body.mass, member(body, &a_out)));
                 } else {
-                    new.push(spinning(housing, body.mass, c, member(body, &a), speed, speed));
+                    new.push(spinning(
+                        housing,
+                        body.mass,
+                        c,
+                        member(body, &a),
+                        speed,
+                        speed,
+                    ));
                 }
             }
             if output_is(FixedMember::Carrier) {
                 new.push(welded(s.carrier.mass, member(&s.carrier, &a_out)));
             } else {
-                new.push(spinning(housing, s.carrier.mass, c, member(&s.carrier, &a), wc, wc));
+                new.push(spinning(
+                    housing,
+                    s.carrier.mass,
+                    c,
+                    member(&s.carrier, &a),
+                    wc,
+                    wc,
+                ));
             }
             let n = usize::from(s.planets);
             for i in 0..n {
                 let phi = 0.3 + 2.0 * std::f64::consts::PI * i as f64 / n as f64;
                 let place = c + (u * phi.cos() + v * phi.sin()) * s.orbit_radius;
-                new.push(spinning(housing, s.planet.mass, place, member(&s.planet, &a), wp, wc));
+                new.push(spinning(
+                    housing,
+                    s.planet.mass,
+                    place,
+                    member(&s.planet, &a),
+                    wp,
+                    wc,
+                ));
             }
             out = match s.fixed {
                 FixedMember::Sun => wr,
@@ -420,7 +442,7 @@ impl<const N: usize> Lagrange<N> {
 
     /// Link frames in the base frame, and each joint's unit axis and a point
     /// on it, base frame.
-    pub fn kinematics(&self, q: &[f64; N]) -> ([Frame; N], [(Vector3<f64>, Vector3<f64>); N]) {
+    pub fn kinematics(&self, q: &[f64; N]) -> ([Frame; N], [Axis; N]) {
         let mut frames = [Frame::identity(); N];
         let mut axes = [(Vector3::zeros(), Vector3::zeros()); N];
         let mut parent = Frame::identity();
@@ -456,8 +478,7 @@ impl<const N: usize> Lagrange<N> {
                 let mut jv = SMatrix::<f64, 3, N>::zeros();
                 let mut jw = SMatrix::<f64, 3, N>::zeros();
                 if let Some(l) = b.link {
-                    for k in 0..=l {
-                        let (z, o) = axes[k];
+                    for (k, &(z, o)) in axes.iter().enumerate().take(l + 1) {
                         match self.kinds[k] {
                             JointKind::Revolute => {
                                 jw.set_column(k, &z);
@@ -529,7 +550,9 @@ impl<const N: usize> Lagrange<N> {
     /// 4-point central difference of `f` along `q_k`.
     fn diff<R>(q: &[f64; N], k: usize, f: impl Fn(&[f64; N]) -> R) -> R
     where
-        R: core::ops::Sub<Output = R> + core::ops::Mul<f64, Output = R> + core::ops::Add<Output = R>,
+        R: core::ops::Sub<Output = R>
+            + core::ops::Mul<f64, Output = R>
+            + core::ops::Add<Output = R>,
     {
         let at = |s: f64| {
             let mut x = *q;

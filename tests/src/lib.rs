@@ -13,9 +13,7 @@ pub mod rng;
 
 use gearbot_core::actuator::{Actuator, RigidPart, RotorElement};
 use gearbot_core::friction::{Friction, LoadFriction};
-use gearbot_core::model::{
-    Geometry, JointSpec, Limits, MassProperties, Payload, Range, RobotSpec,
-};
+use gearbot_core::model::{Geometry, JointSpec, Limits, MassProperties, Payload, Range, RobotSpec};
 use gearbot_core::Real;
 
 /// Every number of `spec` converted to `T` (rounded for `f32`).
@@ -133,4 +131,14 @@ pub fn micromath_active() -> bool {
         let x = 0.1 * i as f32;
         (f64::from(<f32 as Real>::sin(x)) - f64::from(x).sin()).abs() > 1e-5
     })
+}
+
+/// `n` in a debug build, `5 n` in a release build: the release run (the
+/// one CI makes) tries more random robots and states in the same time.
+pub fn scaled(n: usize) -> usize {
+    if cfg!(debug_assertions) {
+        n
+    } else {
+        5 * n
+    }
 }

@@ -52,10 +52,7 @@ pub struct RandomRobot<const N: usize> {
 pub fn random_inertia(rng: &mut Rng, mass: f64) -> [[f64; 3]; 3] {
     let s: [f64; 3] = core::array::from_fn(|_| mass * rng.log_range(1e-4, 4e-2));
     let d = Matrix3::from_diagonal(&Vector3::new(s[1] + s[2], s[0] + s[2], s[0] + s[1]));
-    let r = crate::lagrange::rot_axis(
-        &Vector3::from(rng.unit_vector()),
-        rng.range(-3.1, 3.1),
-    );
+    let r = crate::lagrange::rot_axis(&Vector3::from(rng.unit_vector()), rng.range(-3.1, 3.1));
     let i = r * d * r.transpose();
     let i = (i + i.transpose()) * 0.5;
     core::array::from_fn(|row| core::array::from_fn(|col| i[(row, col)]))
@@ -102,7 +99,11 @@ fn random_rotor(rng: &mut Rng, n: usize, prismatic: bool) -> RotorElement<f64> {
     };
     RotorElement {
         carrier: random_carrier(rng, n),
-        ratio: if rng.chance(0.5) { magnitude } else { -magnitude },
+        ratio: if rng.chance(0.5) {
+            magnitude
+        } else {
+            -magnitude
+        },
         axis: rng.unit_vector(),
         axial_inertia: ia,
         transverse_inertia: ia * rng.range(0.5, 2.0),

@@ -1,6 +1,9 @@
 //! Every bad input is refused with its typed error, naming the part at
 //! fault (exact variant and index asserted).
 
+// Joint-indexed loops over several arrays at once read as the equations do.
+#![allow(clippy::needless_range_loop)]
+
 use gearbot_core::actuator::{
     Actuator, Carrier, FixedMember, GearBody, Gearbox, PlanetaryStage, RigidPart, RotorElement,
     MAX_ROTOR_ELEMENTS,
@@ -65,7 +68,7 @@ fn good() -> RobotSpec<f64, 3> {
         joints: [
             joint(Geometry::Dh {
                 a: 0.0,
-                alpha: 1.5707963267948966,
+                alpha: std::f64::consts::FRAC_PI_2,
                 d: 0.3,
                 theta: 0.0,
             }),
@@ -81,7 +84,9 @@ fn good() -> RobotSpec<f64, 3> {
                 axis: [0.0, 0.6, 0.8],
             }),
         ],
-        links: core::array::from_fn(|_| MassProperties::new(2.0, [0.1, 0.0, 0.0], [0.02, 0.03, 0.04])),
+        links: core::array::from_fn(|_| {
+            MassProperties::new(2.0, [0.1, 0.0, 0.0], [0.02, 0.03, 0.04])
+        }),
         actuators,
         gravity: [0.0, 0.0, -9.81],
         payload: Some(Payload {
@@ -144,14 +149,23 @@ fn non_finite_numbers() {
         );
         assert_eq!(with(|s| s.links[1].mass = bad), NonFinite(Part::Link(1)));
         assert_eq!(with(|s| s.links[2].com[1] = bad), NonFinite(Part::Link(2)));
-        assert_eq!(with(|s| s.links[0].inertia[0][1] = bad), NonFinite(Part::Link(0)));
+        assert_eq!(
+            with(|s| s.links[0].inertia[0][1] = bad),
+            NonFinite(Part::Link(0))
+        );
         assert_eq!(
             with(|s| s.actuators[1].rotors[1].axial_inertia = bad),
-            NonFinite(Part::Rotor { joint: 1, element: 1 })
+            NonFinite(Part::Rotor {
+                joint: 1,
+                element: 1
+            })
         );
         assert_eq!(
             with(|s| s.actuators[0].rotors[0].position[2] = bad),
-            NonFinite(Part::Rotor { joint: 0, element: 0 })
+            NonFinite(Part::Rotor {
+                joint: 0,
+                element: 0
+            })
         );
         assert_eq!(
             with(|s| s.actuators[2].parts[0].mass = bad),
@@ -179,11 +193,17 @@ fn non_finite_numbers() {
 fn non_positive_masses() {
     use ModelError::NonPositiveMass;
     for bad in [0.0, -0.0, -1.0] {
-        assert_eq!(with(|s| s.links[2].mass = bad), NonPositiveMass(Part::Link(2)));
+        assert_eq!(
+            with(|s| s.links[2].mass = bad),
+            NonPositiveMass(Part::Link(2))
+        );
     }
     assert_eq!(
         with(|s| s.actuators[1].rotors[0].mass = -0.1),
-        NonPositiveMass(Part::Rotor { joint: 1, element: 0 })
+        NonPositiveMass(Part::Rotor {
+            joint: 1,
+            element: 0
+        })
     );
     assert_eq!(
         with(|s| s.payload.as_mut().unwrap().mass = -1.0),
@@ -225,11 +245,17 @@ fn non_physical_inertias() {
     // A rotor cannot have I_a > 2 I_t, nor a negative inertia.
     assert_eq!(
         with(|s| s.actuators[0].rotors[0].axial_inertia = 1e-3),
-        ModelError::RotorInertiaNonPhysical(Part::Rotor { joint: 0, element: 0 })
+        ModelError::RotorInertiaNonPhysical(Part::Rotor {
+            joint: 0,
+            element: 0
+        })
     );
     assert_eq!(
         with(|s| s.actuators[1].rotors[1].transverse_inertia = -1e-5),
-        ModelError::RotorInertiaNonPhysical(Part::Rotor { joint: 1, element: 1 })
+        ModelError::RotorInertiaNonPhysical(Part::Rotor {
+            joint: 1,
+            element: 1
+        })
     );
 }
 
@@ -247,7 +273,10 @@ fn bad_axes() {
         );
         assert_eq!(
             with(|s| s.actuators[1].rotors[1].axis = axis),
-            AxisNotUnit(Part::Rotor { joint: 1, element: 1 })
+            AxisNotUnit(Part::Rotor {
+                joint: 1,
+                element: 1
+            })
         );
         assert_eq!(
             with(|s| s.actuators[2].parts[0].axis = axis),
@@ -267,11 +296,17 @@ fn zero_gear_ratios_and_counts() {
     );
     assert_eq!(
         with(|s| s.actuators[1].rotors[1].ratio = 0.0),
-        ModelError::ZeroGearRatio(Part::Rotor { joint: 1, element: 1 })
+        ModelError::ZeroGearRatio(Part::Rotor {
+            joint: 1,
+            element: 1
+        })
     );
     assert_eq!(
         with(|s| s.actuators[2].rotors[0].count = 0),
-        ModelError::ZeroPlanets(Part::Rotor { joint: 2, element: 0 })
+        ModelError::ZeroPlanets(Part::Rotor {
+            joint: 2,
+            element: 0
+        })
     );
     for eff in [0.0, -0.5, 1.0001] {
         assert_eq!(
@@ -313,7 +348,10 @@ fn bad_limits_and_friction() {
 fn carrier_out_of_range() {
     assert_eq!(
         with(|s| s.actuators[1].rotors[0].carrier = Carrier::Link(3)),
-        ModelError::CarrierOutOfRange(Part::Rotor { joint: 1, element: 0 })
+        ModelError::CarrierOutOfRange(Part::Rotor {
+            joint: 1,
+            element: 0
+        })
     );
     assert_eq!(
         with(|s| s.actuators[2].parts[0].carrier = Carrier::Link(7)),
@@ -418,7 +456,10 @@ fn bad_gear_trains() {
     for _ in 0..MAX_ROTOR_ELEMENTS {
         a.push_rotor(rotor(Carrier::Base)).unwrap();
     }
-    assert_eq!(a.push_rotor(rotor(Carrier::Base)), Err(rotor(Carrier::Base)));
+    assert_eq!(
+        a.push_rotor(rotor(Carrier::Base)),
+        Err(rotor(Carrier::Base))
+    );
 }
 
 /// A near-massless, inertia-free leaf makes the mass matrix singular at
@@ -459,7 +500,10 @@ fn set_payload_refusals_leave_the_model_unchanged() {
         (p(NAN, 0.1, 0.0), ModelError::NonFinite(Part::Payload)),
         (p(1.0, INF, 0.0), ModelError::NonFinite(Part::Payload)),
         (p(1.0, 0.1, NAN), ModelError::NonFinite(Part::Payload)),
-        (p(-1.0, 0.1, 0.0), ModelError::NonPositiveMass(Part::Payload)),
+        (
+            p(-1.0, 0.1, 0.0),
+            ModelError::NonPositiveMass(Part::Payload),
+        ),
         (p(1.0, -0.1, 0.0), ModelError::InvalidPayloadRadius),
     ] {
         assert_eq!(model.set_payload(payload), Err(err));
@@ -475,7 +519,10 @@ fn error_messages_name_the_part() {
         (ModelError::NonFinite(Part::Joint(3)), "joint 3"),
         (ModelError::NonPositiveMass(Part::Link(4)), "link 4"),
         (
-            ModelError::ZeroGearRatio(Part::Rotor { joint: 1, element: 2 }),
+            ModelError::ZeroGearRatio(Part::Rotor {
+                joint: 1,
+                element: 2,
+            }),
             "rotor element 2 of joint 1",
         ),
         (

@@ -1,5 +1,8 @@
 //! Analytic golden cases, derived by hand (tolerances in each test).
 
+// Joint-indexed loops over several arrays at once read as the equations do.
+#![allow(clippy::needless_range_loop)]
+
 use gearbot_core::actuator::{Actuator, Carrier, RotorElement};
 use gearbot_core::algorithm::{link_pose, rnea};
 use gearbot_core::friction::Friction;
@@ -75,7 +78,10 @@ fn planar_2r_augmented_links_match_the_document() {
         let model = presets::planar_2r::<f64>(planets).unwrap();
         let link1 = model.augmented_link(0);
         assert!((link1.mass - mass).abs() < 1e-12, "{planets}: {link1:?}");
-        assert!((link1.inertia[2][2] - izz).abs() < 1e-12, "{planets}: {link1:?}");
+        assert!(
+            (link1.inertia[2][2] - izz).abs() < 1e-12,
+            "{planets}: {link1:?}"
+        );
         assert!((link1.com[0] + 0.2).abs() < 1e-12 && link1.com[1].abs() < 1e-12);
         let link2 = model.augmented_link(1);
         assert!((link2.mass - 29.0).abs() < 1e-12, "{link2:?}");
@@ -191,7 +197,12 @@ fn gantry_closed_form() {
     let (izz3, izz4) = (spec.links[2].inertia[2][2], spec.links[3].inertia[2][2]);
     let mut data = Data::new();
     let mut rng = Rng::new(9);
-    let axes = [[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, 1.0]];
+    let axes = [
+        [0.0, 1.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [0.0, 0.0, 1.0],
+        [0.0, 0.0, 1.0],
+    ];
     for _ in 0..50 {
         let q: [f64; 4] = rng.array(-1.0, 1.0);
         let qd: [f64; 4] = rng.array(-2.0, 2.0);

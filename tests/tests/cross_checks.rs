@@ -14,6 +14,9 @@
 //! - `set_payload` at run time equals rebuilding the model with that payload
 //!   (`≤ 1e-12` relative).
 
+// Joint-indexed loops over several arrays at once read as the equations do.
+#![allow(clippy::needless_range_loop)]
+
 use gearbot_core::algorithm::{
     crba, forward_dynamics, gravity_torques, inverse_dynamics, kinetic_energy, nonlinear_effects,
     potential_energy, rnea,
@@ -22,7 +25,7 @@ use gearbot_core::model::{JointKind, Payload, RobotSpec};
 use gearbot_core::{presets, CoulombModel, Data, Model};
 use gearbot_tests::random::{kinds, random_robot, random_state, Options};
 use gearbot_tests::rng::Rng;
-use gearbot_tests::{max_abs, max_abs_diff};
+use gearbot_tests::{max_abs, max_abs_diff, scaled};
 
 fn mass_matrix_from_rnea<const N: usize>(name: &str, spec: &RobotSpec<f64, N>, rng: &mut Rng) {
     let model = Model::new(spec).unwrap();
@@ -46,7 +49,10 @@ fn mass_matrix_from_rnea<const N: usize>(name: &str, spec: &RobotSpec<f64, N>, r
             }
             // Symmetry of the crba result (rotor off-diagonal terms included).
             for i in 0..N {
-                assert!((m[i][j] - m[j][i]).abs() <= 1e-14 * norm, "{name}: M not symmetric");
+                assert!(
+                    (m[i][j] - m[j][i]).abs() <= 1e-14 * norm,
+                    "{name}: M not symmetric"
+                );
             }
         }
     }
@@ -143,7 +149,7 @@ fn power_balance<const N: usize>(name: &str, spec: &RobotSpec<f64, N>, rng: &mut
             JointKind::Prismatic => rng.range(0.05, 0.3),
         }),
         omega: rng.array(0.5, 3.0),
-        phase: rng.array(0.0, 6.28),
+        phase: rng.array(0.0, std::f64::consts::TAU),
     };
     let mut energy = |t: f64| {
         let (q, qd, _) = traj.at(t);
@@ -153,7 +159,8 @@ fn power_balance<const N: usize>(name: &str, spec: &RobotSpec<f64, N>, rng: &mut
     let mut checked = 0;
     for k in 0..40 {
         let t = 0.05 * k as f64;
-        let de = (energy(t - 2.0 * h) - energy(t + 2.0 * h) + 8.0 * (energy(t + h) - energy(t - h)))
+        let de = (energy(t - 2.0 * h) - energy(t + 2.0 * h)
+            + 8.0 * (energy(t + h) - energy(t - h)))
             / (12.0 * h);
         let (q, qd, qdd) = traj.at(t);
         let tau = *rnea(&model, &mut Data::new(), &q, &qd, &qdd);
@@ -207,7 +214,10 @@ fn payload_at_run_time<const N: usize>(name: &str, spec: &RobotSpec<f64, N>, rng
     let (q, qd, qdd) = random_state(rng, &kinds(spec));
     let a = *rnea(&model, &mut data, &q, &qd, &qdd);
     let b = *rnea(&original, &mut data, &q, &qd, &qdd);
-    assert!(max_abs_diff(&a, &b) <= 1e-12 * max_abs(&b).max(1.0), "{name}");
+    assert!(
+        max_abs_diff(&a, &b) <= 1e-12 * max_abs(&b).max(1.0),
+        "{name}"
+    );
     // A refused payload leaves the model unchanged.
     let before = model.clone();
     let bad = Payload {
@@ -232,7 +242,7 @@ macro_rules! all_robots {
             friction: true,
             ..Options::default()
         };
-        for k in 0..15 {
+        for k in 0..scaled(15) {
             let spec = random_robot::<3>(&mut rng, opt).spec;
             $check(&format!("random3 #{k}"), &spec, &mut rng);
             let spec = random_robot::<6>(&mut rng, opt).spec;

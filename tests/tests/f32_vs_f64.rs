@@ -11,12 +11,15 @@
 //! absolute `sin`/`cos` error of `scalar`'s table, carried through the
 //! chain (measured worst 1.4e-2 · S).
 
+// Joint-indexed loops over several arrays at once read as the equations do.
+#![allow(clippy::needless_range_loop)]
+
 use gearbot_core::algorithm::{crba, gravity_torques, nonlinear_effects, rnea};
 use gearbot_core::model::RobotSpec;
 use gearbot_core::{presets, Data, Model};
 use gearbot_tests::random::{kinds, random_robot, random_state, Options};
 use gearbot_tests::rng::Rng;
-use gearbot_tests::{cast_spec, max_abs, micromath_active};
+use gearbot_tests::{cast_spec, max_abs, micromath_active, scaled};
 
 fn tolerance() -> f64 {
     if micromath_active() {
@@ -30,7 +33,12 @@ fn round<const N: usize>(x: &[f64; N]) -> [f64; N] {
     x.map(|v| f64::from(v as f32))
 }
 
-fn check<const N: usize>(name: &str, spec: &RobotSpec<f64, N>, rng: &mut Rng, states: usize) -> f64 {
+fn check<const N: usize>(
+    name: &str,
+    spec: &RobotSpec<f64, N>,
+    rng: &mut Rng,
+    states: usize,
+) -> f64 {
     let m64 = Model::new(spec).unwrap();
     let m32 = Model::<f32, N>::new(&cast_spec(spec)).unwrap();
     let (mut d64, mut d32) = (Data::new(), Data::new());
@@ -67,7 +75,10 @@ fn check<const N: usize>(name: &str, spec: &RobotSpec<f64, N>, rng: &mut Rng, st
             .flat_map(|i| (0..N).map(move |j| (i, j)))
             .map(|(i, j)| (f64::from(m32r[i][j]) - m[i][j]).abs())
             .fold(0.0, f64::max);
-        assert!(err <= tol * norm, "{name}: ‖M32 − M64‖ = {err:e}, ‖M‖ = {norm:e}");
+        assert!(
+            err <= tol * norm,
+            "{name}: ‖M32 − M64‖ = {err:e}, ‖M‖ = {norm:e}"
+        );
     }
     worst
 }
@@ -86,15 +97,21 @@ fn presets_f32_matches_f64() {
         let name = format!("planar_2r({planets})");
         report(&name, check(&name, &spec, &mut rng, 2000));
     }
-    report("puma560", check("puma560", &presets::puma560_spec(), &mut rng, 3000));
-    report("gantry", check("gantry", &presets::gantry_spec(), &mut rng, 2000));
+    report(
+        "puma560",
+        check("puma560", &presets::puma560_spec(), &mut rng, 3000),
+    );
+    report(
+        "gantry",
+        check("gantry", &presets::gantry_spec(), &mut rng, 2000),
+    );
 }
 
 #[test]
 fn random_robots_f32_matches_f64() {
     let mut rng = Rng::new(33);
     let mut worst: f64 = 0.0;
-    for _ in 0..30 {
+    for _ in 0..scaled(30) {
         let robot = random_robot::<4>(&mut rng, Options::default());
         worst = worst.max(check("random4", &robot.spec, &mut rng, 100));
         let robot = random_robot::<6>(&mut rng, Options::default());

@@ -9,13 +9,16 @@
 //! wrong physical term (which shows at 1e-3 or above). Mass matrices:
 //! `‖M_crba − M_lagrange‖∞ ≤ 1e-10 · ‖M‖∞` (no differentiation involved).
 
+// Joint-indexed loops over several arrays at once read as the equations do.
+#![allow(clippy::needless_range_loop)]
+
 use gearbot_core::algorithm::{crba, kinetic_energy, potential_energy, rnea};
 use gearbot_core::model::RobotSpec;
 use gearbot_core::{presets, Data, Model};
 use gearbot_tests::lagrange::Lagrange;
 use gearbot_tests::random::{kinds, random_robot, random_state, Options};
 use gearbot_tests::rng::Rng;
-use gearbot_tests::{max_abs, max_abs_diff};
+use gearbot_tests::{max_abs, max_abs_diff, scaled};
 
 const TAU_TOL: f64 = 1e-8;
 const M_TOL: f64 = 1e-10;
@@ -81,10 +84,7 @@ fn compare<const N: usize>(
         // on the base count as constants, which a member-by-member gearbox
         // model may assign differently, so compare V(q) − V(0) there.
         let zero = [0.0; N];
-        let (mut v, mut v_ref) = (
-            potential_energy(&model, &mut data, &q),
-            lag.potential(&q),
-        );
+        let (mut v, mut v_ref) = (potential_energy(&model, &mut data, &q), lag.potential(&q));
         if !per_link {
             v -= potential_energy(&model, &mut data, &zero);
             v_ref -= lag.potential(&zero);
@@ -102,12 +102,33 @@ fn presets_agree_with_lagrange() {
     for planets in 3..=6 {
         let spec = presets::planar_2r_spec::<f64>(planets).unwrap();
         let lag = Lagrange::from_spec(&spec);
-        compare(&format!("planar_2r({planets})"), &spec, &lag, &mut rng, 40, true);
+        compare(
+            &format!("planar_2r({planets})"),
+            &spec,
+            &lag,
+            &mut rng,
+            40,
+            true,
+        );
     }
     let spec = presets::puma560_spec::<f64>();
-    compare("puma560", &spec, &Lagrange::from_spec(&spec), &mut rng, 60, true);
+    compare(
+        "puma560",
+        &spec,
+        &Lagrange::from_spec(&spec),
+        &mut rng,
+        60,
+        true,
+    );
     let spec = presets::gantry_spec::<f64>();
-    compare("gantry", &spec, &Lagrange::from_spec(&spec), &mut rng, 40, true);
+    compare(
+        "gantry",
+        &spec,
+        &Lagrange::from_spec(&spec),
+        &mut rng,
+        40,
+        true,
+    );
 }
 
 /// The planar arm's gearboxes modelled member by member (each planet on its
@@ -122,7 +143,14 @@ fn planar_gearboxes_member_by_member() {
         for j in 0..2 {
             lag.use_gearbox(j, &planar_gearbox(planets));
         }
-        compare(&format!("planar_2r({planets}) members"), &spec, &lag, &mut rng, 20, true);
+        compare(
+            &format!("planar_2r({planets}) members"),
+            &spec,
+            &lag,
+            &mut rng,
+            20,
+            true,
+        );
     }
 }
 
@@ -162,10 +190,17 @@ fn planar_gearbox(planets: u8) -> gearbot_core::actuator::Gearbox<f64> {
 
 fn random_models<const N: usize>(seed: u64, models: usize, states: usize) {
     let mut rng = Rng::new(seed);
-    for k in 0..models {
+    for k in 0..scaled(models) {
         let robot = random_robot::<N>(&mut rng, Options::default());
         let lag = Lagrange::from_spec(&robot.spec);
-        compare(&format!("random N={N} #{k}"), &robot.spec, &lag, &mut rng, states, true);
+        compare(
+            &format!("random N={N} #{k}"),
+            &robot.spec,
+            &lag,
+            &mut rng,
+            states,
+            true,
+        );
     }
 }
 
@@ -190,17 +225,27 @@ fn random_gearboxes_member_by_member() {
         ..Options::default()
     };
     let mut seen = std::collections::HashSet::new();
-    for k in 0..60 {
+    for k in 0..scaled(60) {
         let robot = random_robot::<3>(&mut rng, opt);
         let mut lag = Lagrange::from_spec(&robot.spec);
         for (j, gb) in &robot.gearboxes {
             lag.use_gearbox(*j, gb);
             seen.insert((
                 gb.stages.len(),
-                gb.stages.iter().map(|s| format!("{:?}", s.fixed)).collect::<Vec<_>>(),
+                gb.stages
+                    .iter()
+                    .map(|s| format!("{:?}", s.fixed))
+                    .collect::<Vec<_>>(),
             ));
         }
-        compare(&format!("gearbox robot #{k}"), &robot.spec, &lag, &mut rng, 3, false);
+        compare(
+            &format!("gearbox robot #{k}"),
+            &robot.spec,
+            &lag,
+            &mut rng,
+            3,
+            false,
+        );
     }
     for fixed in ["Carrier", "Ring", "Sun"] {
         assert!(
@@ -208,5 +253,8 @@ fn random_gearboxes_member_by_member() {
             "no single {fixed}-fixed stage tried"
         );
     }
-    assert!(seen.iter().any(|(n, _)| *n == 2), "no 2-stage gearbox tried");
+    assert!(
+        seen.iter().any(|(n, _)| *n == 2),
+        "no 2-stage gearbox tried"
+    );
 }

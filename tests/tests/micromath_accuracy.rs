@@ -14,6 +14,9 @@
 //! the same bounds; `f32_vs_f64` then detects micromath and widens its
 //! tolerance.
 
+// Joint-indexed loops over several arrays at once read as the equations do.
+#![allow(clippy::needless_range_loop)]
+
 use micromath::F32Ext;
 
 /// The table of `gearbot_core::scalar`.
@@ -53,7 +56,8 @@ fn measure(
     for r in [1e-3f64, 0.5, 1.0, 7.0, 1e4] {
         let m = 100_000;
         for i in 0..m {
-            let phi = -std::f64::consts::PI + 2.0 * std::f64::consts::PI * (i as f64 + 0.5) / m as f64;
+            let phi =
+                -std::f64::consts::PI + 2.0 * std::f64::consts::PI * (i as f64 + 0.5) / m as f64;
             let (y, x) = ((r * phi.sin()) as f32, (r * phi.cos()) as f32);
             let exact = f64::from(y).atan2(f64::from(x));
             let mut e = (f64::from(atan2(y, x)) - exact).abs();
@@ -91,12 +95,7 @@ fn hold(name: &str, w: &Worst, sqrt_rel: (f64, f64)) {
 
 #[test]
 fn micromath_meets_the_documented_bounds() {
-    let w = measure(
-        F32Ext::sin,
-        F32Ext::cos,
-        F32Ext::atan2,
-        F32Ext::sqrt,
-    );
+    let w = measure(F32Ext::sin, F32Ext::cos, F32Ext::atan2, F32Ext::sqrt);
     hold("micromath", &w, MICROMATH_SQRT_REL);
 }
 

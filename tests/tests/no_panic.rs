@@ -7,6 +7,9 @@
 //! in `f64` and `f32`. Moderate inputs (|x| ≤ 1e6) to a valid `f64` model
 //! give finite joint forces.
 
+// Joint-indexed loops over several arrays at once read as the equations do.
+#![allow(clippy::needless_range_loop)]
+
 use gearbot_core::actuator::{
     Carrier, FixedMember, GearBody, Gearbox, PlanetaryStage, RotorElement,
 };
@@ -215,7 +218,11 @@ fn stage_strategy() -> impl Strategy<Value = PlanetaryStage<f64>> {
             PlanetaryStage {
                 sun_teeth: zs % 64,
                 planet_teeth: zp % 64,
-                ring_teeth: if zr % 3 == 0 { zr } else { zs % 64 + 2 * (zp % 64) },
+                ring_teeth: if zr % 3 == 0 {
+                    zr
+                } else {
+                    zs % 64 + 2 * (zp % 64)
+                },
                 planets: n % 8,
                 fixed: [FixedMember::Carrier, FixedMember::Ring, FixedMember::Sun][fixed],
                 orbit_radius: r,
@@ -230,8 +237,8 @@ fn stage_strategy() -> impl Strategy<Value = PlanetaryStage<f64>> {
 proptest! {
     // Fixed seed: the same cases on every run (and no regression files).
     #![proptest_config(ProptestConfig {
-        cases: 500,
-        rng_seed: RngSeed::Fixed(0x6ea7_b07),
+        cases: gearbot_tests::scaled(400) as u32,
+        rng_seed: RngSeed::Fixed(0x06ea_7b07),
         failure_persistence: None,
         ..ProptestConfig::default()
     })]
