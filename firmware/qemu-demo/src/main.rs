@@ -10,7 +10,9 @@
 //!    call and per control step, and the stack peak of one step.
 //!
 //! Lines without `@` are deterministic and compared with
-//! `ci/expected/qemu-demo*.run`; `@` lines are recorded in
+//! `ci/expected/qemu-demo*.run` (printed coarsely enough that only a real
+//! change of behaviour shows; after an intended one, re-bless with
+//! `scripts/target.sh qemu --bless`); `@` lines are recorded in
 //! `ci/expected/qemu-icount.txt`. The image exits with success only if
 //! both moves met their limits.
 #![no_std]
@@ -192,7 +194,7 @@ fn planar_2r_demo() -> Option<Run> {
         mv.duration
     );
     hprintln!(
-        "{}: joints [{:.4}, {:.4}] -> [{:.4}, {:.4}] rad; 1 kHz computed torque, omega {:.0} rad/s",
+        "{}: joints [{:.3}, {:.3}] -> [{:.3}, {:.3}] rad; 1 kHz computed torque, omega {:.0} rad/s",
         NAME,
         q0[0],
         q0[1],
@@ -280,7 +282,7 @@ fn planar_2r_demo() -> Option<Run> {
     let tip_err = libm::sqrtf((tip - target).dot(tip - target));
     let final_err = (q1[0] - plant.q[0]).abs().max((q1[1] - plant.q[1]).abs());
     hprintln!(
-        "{}: steps {}, max tracking error {:.2} mrad, at end of move {:.2} mrad, after {} ms {:.3} mrad",
+        "{}: steps {}, max tracking error {:.1} mrad, at end of move {:.1} mrad, after {} ms {:.1} mrad",
         NAME,
         steps,
         max_err * 1e3,
@@ -289,7 +291,7 @@ fn planar_2r_demo() -> Option<Run> {
         final_err * 1e3
     );
     hprintln!(
-        "{}: final tip ({:.4}, {:.4}) m, error {:.3} mm; peak torque [{:.1}, {:.1}] N*m",
+        "{}: final tip ({:.3}, {:.3}) m, error {:.1} mm; peak torque [{:.0}, {:.0}] N*m",
         NAME,
         tip.x,
         tip.y,
@@ -408,7 +410,7 @@ fn puma560_demo() -> Option<Run> {
         final_err = final_err.max((a - b).abs());
     }
     hprintln!(
-        "{}: steps {}, max tracking error {:.2} mrad, after {} ms {:.3} mrad",
+        "{}: steps {}, max tracking error {:.1} mrad, after {} ms {:.1} mrad",
         NAME,
         steps,
         max_err * 1e3,
@@ -416,7 +418,7 @@ fn puma560_demo() -> Option<Run> {
         final_err * 1e3
     );
     hprintln!(
-        "{}: peak torque [{:.1}, {:.1}, {:.1}, {:.2}, {:.2}, {:.2}] N*m",
+        "{}: peak torque [{:.0}, {:.0}, {:.0}, {:.1}, {:.1}, {:.1}] N*m",
         NAME,
         peak_tau[0],
         peak_tau[1],
