@@ -23,6 +23,16 @@ use crate::{Data, Model, Real};
 /// (revolute) or force (prismatic). The joint reactions are left in
 /// [`Data::joint_force`] / [`Data::joint_moment`].
 ///
+/// Planar path: when every joint is revolute and all axes are parallel
+/// ([`Model::is_planar`], e.g. the planar 2R), the angular velocities are
+/// all along the common axis, `z · (w × I w) = 0`, and the joint torques
+/// depend only on the in-plane accelerations and forces, the first moments'
+/// in-plane part and `Izz` about each joint axis; the recursion then runs on
+/// scalars and 2-vectors (about a quarter of the operations). It returns the
+/// same `tau`; of the reactions it fills the in-plane force and the moment
+/// along the axis (`joint_force.z` and `joint_moment.x/y` are left 0 — the
+/// load-dependent friction needs only the in-plane force).
+///
 /// Cost: O(N); no allocation, no branches on data. Non-finite input gives a
 /// non-finite result, never a panic.
 ///
@@ -56,6 +66,10 @@ pub(crate) fn rnea_with_gravity<T: Real, const N: usize>(
     qdd: &[T; N],
     base_acc: Vec3<T>,
 ) {
+    if model.planar {
+        rnea_planar(model, data, q, qd, qdd, base_acc);
+        return;
+    }
     place_joints_factored(model, data, q);
     let z = Vec3::unit_z();
     let mut w_p = Vec3::zero();
@@ -128,6 +142,87 @@ pub(crate) fn rnea_with_gravity<T: Real, const N: usize>(
             JointKind::Prismatic => f.z,
         };
         f_c = f;
+        n_c = n;
+    }
+}
+
+/// [`rnea_with_gravity`] for a chain of revolute joints about parallel axes
+/// (frame z): scalars `w`, `dw` along z, in-plane (x, y) accelerations and
+/// forces, the moment along z. The terms dropped are exactly those with no
+/// component along the axes (see [`rnea`]).
+fn rnea_planar<T: Real, const N: usize>(
+    model: &Model<T, N>,
+    data: &mut Data<T, N>,
+    q: &[T; N],
+    qd: &[T; N],
+    qdd: &[T; N],
+    base_acc: Vec3<T>,
+) {
+    // Forward: angular rate/acceleration along z, origin acceleration in plane.
+    let (mut w_p, mut dw_p) = (T::ZERO, T::ZERO);
+    let (mut ax_p, mut ay_p) = (base_acc.x, base_acc.y);
+    for i in 0..N {
+        let b = &model.bodies[i];
+        let (s, c) = (q[i] + b.angle_offset).sin_cos();
+        let p = b.parent_x_joint.pos;
+        data.joint_rot[i] = crate::spatial::JointRotation {
+            pre: b.pre_rotation,
+            s,
+            c,
+        };
+        data.pos[i] = p;
+        // a_p + dw_p z × p − w_p² p, in the parent frame, then rotated by Rz(−φ).
+        let w2 = w_p * w_p;
+        let gx = ax_p - dw_p * p.y - w2 * p.x;
+        let gy = ay_p + dw_p * p.x - w2 * p.y;
+        let (ax, ay) = (c * gx + s * gy, c * gy - s * gx);
+        let (w, dw) = (w_p + qd[i], dw_p + qdd[i]);
+        data.w[i] = Vec3::new(T::ZERO, T::ZERO, w);
+        data.dw[i] = Vec3::new(T::ZERO, T::ZERO, dw);
+        data.dv[i] = Vec3::new(ax, ay, T::ZERO);
+        data.spin_moment[i] = Vec3::zero();
+        w_p = w;
+        dw_p = dw;
+        ax_p = ax;
+        ay_p = ay;
+    }
+    // Rotor terms: only the axial component of a spin axis acts on the
+    // joints (`z · (w_c × a) = 0` when `w_c` is along z).
+    for j in 0..N {
+        let mut tau_spin = T::ZERO;
+        for sp in model.spins(j) {
+            tau_spin += sp.h2 * qdd[j];
+            if let Some(c) = sp.carrier.filter(|&c| c < N) {
+                tau_spin += sp.h1 * data.dw[c].z * sp.axis.z;
+                data.spin_moment[c].z += sp.h1 * qdd[j] * sp.axis.z;
+            }
+        }
+        data.tau[j] = tau_spin;
+    }
+    // Backward: in-plane force and axial moment towards the base.
+    let (mut fx_c, mut fy_c, mut n_c) = (T::ZERO, T::ZERO, T::ZERO);
+    for i in (0..N).rev() {
+        let inertia = &model.bodies[i].inertia;
+        let (w, dw) = (data.w[i].z, data.dw[i].z);
+        let (ax, ay) = (data.dv[i].x, data.dv[i].y);
+        let (hx, hy, m) = (inertia.h.x, inertia.h.y, inertia.mass);
+        let w2 = w * w;
+        let mut fx = m * ax - dw * hy - w2 * hx;
+        let mut fy = m * ay + dw * hx - w2 * hy;
+        let mut n = inertia.i_o.zz * dw + hx * ay - hy * ax + data.spin_moment[i].z;
+        if i + 1 < N {
+            let r = &data.joint_rot[i + 1];
+            let p = data.pos[i + 1];
+            let (cx, cy) = (r.c * fx_c - r.s * fy_c, r.s * fx_c + r.c * fy_c);
+            fx += cx;
+            fy += cy;
+            n += n_c + p.x * cy - p.y * cx;
+        }
+        data.joint_force[i] = Vec3::new(fx, fy, T::ZERO);
+        data.joint_moment[i] = Vec3::new(T::ZERO, T::ZERO, n);
+        data.tau[i] += n;
+        fx_c = fx;
+        fy_c = fy;
         n_c = n;
     }
 }
@@ -212,4 +307,45 @@ pub fn motor_torques<T: Real, const N: usize>(
             tau[j] * eta / k
         }
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::rnea;
+    use crate::{presets, Data};
+
+    /// The planar path returns the general path's torques and in-plane
+    /// reactions, for every planet count and many states.
+    #[test]
+    fn planar_path_matches_general_path() {
+        for planets in 3..=6 {
+            let planar = presets::planar_2r::<f64>(planets).unwrap();
+            assert!(planar.is_planar());
+            let mut general = planar.clone();
+            general.planar = false;
+            let (mut dp, mut dg) = (Data::new(), Data::new());
+            for k in 0..200 {
+                let x =
+                    |i: usize, s: f64| s * (0.37 * (k * 2 + i) as f64 + 0.1 * planets as f64).sin();
+                let (q, qd, qdd) = (
+                    [x(0, 3.0), x(1, 3.0)],
+                    [x(2, 5.0), x(3, 5.0)],
+                    [x(4, 40.0), x(5, 40.0)],
+                );
+                let tp = *rnea(&planar, &mut dp, &q, &qd, &qdd);
+                let tg = *rnea(&general, &mut dg, &q, &qd, &qdd);
+                for i in 0..2 {
+                    let scale = 1.0 + tg[i].abs();
+                    assert!(
+                        (tp[i] - tg[i]).abs() <= 1e-12 * scale,
+                        "{planets} planets, state {k}: {tp:?} vs {tg:?}"
+                    );
+                    let (fp, fg) = (dp.joint_force[i], dg.joint_force[i]);
+                    assert!((fp.x - fg.x).abs() <= 1e-10 * (1.0 + fg.x.abs()));
+                    assert!((fp.y - fg.y).abs() <= 1e-10 * (1.0 + fg.y.abs()));
+                    assert!((dp.joint_moment[i].z - dg.joint_moment[i].z).abs() <= 1e-10 * scale);
+                }
+            }
+        }
+    }
 }

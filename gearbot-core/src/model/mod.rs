@@ -60,6 +60,9 @@ pub struct Model<T, const N: usize> {
     pub(crate) spin_count: [u8; N],
     pub(crate) friction: [Friction<T>; N],
     pub(crate) has_load_friction: bool,
+    /// Every joint revolute about parallel axes: Newton–Euler takes its
+    /// planar path (see [`rnea`](crate::algorithm::rnea)).
+    pub(crate) planar: bool,
     pub(crate) limits: [Limits<T>; N],
     pub(crate) gear_ratio: [T; N],
     pub(crate) efficiency: [T; N],
@@ -192,6 +195,9 @@ impl<T: Real, const N: usize> Model<T, N> {
             spin_count,
             friction: core::array::from_fn(|j| spec.joints[j].friction),
             has_load_friction: spec.joints.iter().any(|j| j.friction.load.is_some()),
+            planar: bodies
+                .iter()
+                .all(|b| b.kind == JointKind::Revolute && b.pre_rotation == PreRotation::Identity),
             limits: core::array::from_fn(|j| spec.joints[j].limits),
             gear_ratio: core::array::from_fn(|j| spec.actuators[j].gear_ratio),
             efficiency: core::array::from_fn(|j| spec.actuators[j].efficiency),
@@ -255,6 +261,11 @@ impl<T: Real, const N: usize> Model<T, N> {
         }
     }
 
+    /// `true` when every joint is revolute and all joint axes are parallel,
+    /// so [`rnea`](crate::algorithm::rnea) runs its planar path.
+    pub fn is_planar(&self) -> bool {
+        self.planar
+    }
     /// The bodies, base first.
     pub fn bodies(&self) -> &[Body<T>; N] {
         &self.bodies
