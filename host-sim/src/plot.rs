@@ -83,6 +83,13 @@ fn draw_panel(
     let pts = || panel.series.iter().flat_map(|s| s.points.iter());
     let (x0, x1) = range(pts().map(|p| p.0));
     let (y0, y1) = range(pts().map(|p| p.1));
+    // Head room for the legend box (about one text line per series).
+    let y1 = y1 + (y1 - y0) * 0.12 * panel.series.len() as f64;
+    // Few integer x values (a parameter sweep): one tick each, and markers.
+    let mut xs: Vec<f64> = pts().map(|p| p.0).collect();
+    xs.sort_by(f64::total_cmp);
+    xs.dedup();
+    let sweep = xs.len() <= 12 && xs.iter().all(|x| x.fract() == 0.0);
     let mut chart = ChartBuilder::on(area)
         .caption(&panel.title, ("sans-serif", 20))
         .margin(10)
@@ -90,9 +97,11 @@ fn draw_panel(
         .y_label_area_size(70)
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(|e| anyhow!("{e}"))?;
-    chart
-        .configure_mesh()
-        .x_desc(panel.x_label.as_str())
+    let mut mesh = chart.configure_mesh();
+    if sweep {
+        mesh.x_labels(xs.len().max(2)).x_label_formatter(&|x| format!("{x:.0}"));
+    }
+    mesh.x_desc(panel.x_label.as_str())
         .y_desc(panel.y_label.as_str())
         .label_style(("sans-serif", 14))
         .draw()
@@ -112,6 +121,11 @@ fn draw_panel(
             .legend(move |(x, y)| {
                 PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
             });
+        if sweep {
+            chart
+                .draw_series(s.points.iter().map(|&p| Circle::new(p, 4, color.filled())))
+                .map_err(|e| anyhow!("{e}"))?;
+        }
     }
     chart
         .configure_series_labels()

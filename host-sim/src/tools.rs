@@ -490,32 +490,48 @@ pub fn write_planets(dir: &Path, cases: &[PlanetCase]) -> Result<()> {
             .map(|c| (f64::from(c.planets), f(c)))
             .collect()
     };
-    let mut torque = Vec::new();
-    let mut energy = Vec::new();
-    for (elbow, e) in [(ElbowKind::Down, "down"), (ElbowKind::Up, "up")] {
-        for j in 0..2 {
-            torque.push(Series {
+    let elbows = [(ElbowKind::Down, "down"), (ElbowKind::Up, "up")];
+    let torque = |j: usize| -> Vec<Series> {
+        let mut v = Vec::new();
+        for (elbow, e) in elbows {
+            v.push(Series {
                 name: format!("peak |tau{}|, elbow {e}", j + 1),
                 points: by(elbow, &|c| c.peak_torque[j]),
             });
-            torque.push(Series {
+            v.push(Series {
                 name: format!("rms tau{}, elbow {e}", j + 1),
                 points: by(elbow, &|c| c.rms_torque[j]),
             });
         }
+        v
+    };
+    let mut energy = Vec::new();
+    for (elbow, e) in elbows {
         energy.push(Series {
-            name: format!("peak T, elbow {e}"),
+            name: format!("total, elbow {e}"),
             points: by(elbow, &|c| c.peak_energy),
         });
+        for j in 0..2 {
+            energy.push(Series {
+                name: format!("link {}, elbow {e}", j + 1),
+                points: by(elbow, &|c| c.peak_link_energy[j]),
+            });
+        }
     }
     write_svg(
         &dir.join("compare-planets.svg"),
         &[
             Panel {
-                title: "Joint torques vs. planets per stage (PLANAR_2R_MOVE)".into(),
+                title: "Shoulder torque vs. planets per stage (PLANAR_2R_MOVE)".into(),
                 x_label: "planets".into(),
                 y_label: "N m".into(),
-                series: torque,
+                series: torque(0),
+            },
+            Panel {
+                title: "Elbow torque vs. planets per stage".into(),
+                x_label: "planets".into(),
+                y_label: "N m".into(),
+                series: torque(1),
             },
             Panel {
                 title: "Peak kinetic energy vs. planets per stage".into(),
