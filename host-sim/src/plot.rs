@@ -99,7 +99,8 @@ fn draw_panel(
         .map_err(|e| anyhow!("{e}"))?;
     let mut mesh = chart.configure_mesh();
     if sweep {
-        mesh.x_labels(xs.len().max(2)).x_label_formatter(&|x| format!("{x:.0}"));
+        mesh.x_labels(xs.len().max(2))
+            .x_label_formatter(&|x| format!("{x:.0}"));
     }
     mesh.x_desc(panel.x_label.as_str())
         .y_desc(panel.y_label.as_str())

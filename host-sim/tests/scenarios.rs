@@ -261,3 +261,18 @@ fn every_fault_ends_in_its_reaction() {
         }
     }
 }
+
+/// Six joints (run-time dispatch to `N = 6`), rotor gyroscopic terms,
+/// friction, winding inductance: the PUMA 560 tracks its move within
+/// 1 mrad on every joint, no fault.
+#[test]
+fn puma560_tracks() {
+    let out = run("puma560_move");
+    let s = &out.summary;
+    assert_eq!(out.joints, 6);
+    assert!(s.first_fault.is_none(), "{}", s.text());
+    for j in &s.joints {
+        assert!(j.peak_error < 1e-3, "{}", s.text());
+        assert_eq!(j.saturation_steps, 0, "{}", s.text());
+    }
+}
