@@ -113,31 +113,46 @@ impl<T: Real> Sym3<T> {
             .iter()
             .all(|x| x.is_finite())
     }
-    /// Eigenvalues (ascending), by the closed form for symmetric 3×3
-    /// matrices (Smith 1961).
+    /// Eigenvalues (ascending), by cyclic Jacobi rotations (Golub & Van
+    /// Loan §8.5; Numerical Recipes §11.1): no trigonometry (only `sqrt`),
+    /// accurate to a few ulps of the largest magnitude even for repeated
+    /// eigenvalues (a thin rod, a sphere), where the trigonometric closed
+    /// form loses half the digits. At most 8 sweeps of 3 rotations.
     pub fn eigenvalues(&self) -> [T; 3] {
-        let p1 = self.xy * self.xy + self.xz * self.xz + self.yz * self.yz;
-        let three = T::from_f64(3.0);
-        let q = (self.xx + self.yy + self.zz) / three;
-        if p1 <= T::EPSILON * (q * q).max(T::EPSILON) {
-            let mut e = [self.xx, self.yy, self.zz];
-            sort3(&mut e);
-            return e;
+        let mut a = [
+            [self.xx, self.xy, self.xz],
+            [self.xy, self.yy, self.yz],
+            [self.xz, self.yz, self.zz],
+        ];
+        for _ in 0..8 {
+            let off = a[0][1] * a[0][1] + a[0][2] * a[0][2] + a[1][2] * a[1][2];
+            let diag = a[0][0] * a[0][0] + a[1][1] * a[1][1] + a[2][2] * a[2][2];
+            // Converged (or NaN): stop.
+            if !(off > T::EPSILON * T::EPSILON * diag) {
+                break;
+            }
+            for (p, q, r) in [(0, 1, 2), (0, 2, 1), (1, 2, 0)] {
+                let apq = a[p][q];
+                if apq == T::ZERO {
+                    continue;
+                }
+                let theta = (a[q][q] - a[p][p]) / (T::TWO * apq);
+                let t = T::ONE / (theta.abs() + (T::ONE + theta * theta).sqrt());
+                let t = if theta < T::ZERO { -t } else { t };
+                let c = T::ONE / (T::ONE + t * t).sqrt();
+                let s = t * c;
+                a[p][p] -= t * apq;
+                a[q][q] += t * apq;
+                a[p][q] = T::ZERO;
+                a[q][p] = T::ZERO;
+                let (arp, arq) = (a[r][p], a[r][q]);
+                a[r][p] = c * arp - s * arq;
+                a[p][r] = a[r][p];
+                a[r][q] = s * arp + c * arq;
+                a[q][r] = a[r][q];
+            }
         }
-        let p2 = (self.xx - q) * (self.xx - q)
-            + (self.yy - q) * (self.yy - q)
-            + (self.zz - q) * (self.zz - q)
-            + T::TWO * p1;
-        let p = (p2 / T::from_f64(6.0)).sqrt();
-        let b = (*self - Self::scalar(q)).scale(T::ONE / p);
-        let det_b = b.xx * (b.yy * b.zz - b.yz * b.yz) - b.xy * (b.xy * b.zz - b.yz * b.xz)
-            + b.xz * (b.xy * b.yz - b.yy * b.xz);
-        let r = (det_b / T::TWO).max(-T::ONE).min(T::ONE);
-        let phi = r.acos() / three;
-        let e1 = q + T::TWO * p * phi.cos();
-        let e3 = q + T::TWO * p * (phi + T::TWO * T::PI / three).cos();
-        let e2 = three * q - e1 - e3;
-        let mut e = [e1, e2, e3];
+        let mut e = [a[0][0], a[1][1], a[2][2]];
         sort3(&mut e);
         e
     }
