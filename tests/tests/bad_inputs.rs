@@ -535,3 +535,85 @@ fn error_messages_name_the_part() {
         assert!(format!("{e}").contains(text), "{e}");
     }
 }
+
+/// Physically valid but extreme bodies are accepted, in `f64` and `f32`:
+/// a thin plate (`I1 + I2 = I3` exactly, the triangle's edge), a thin rod
+/// (one principal moment ~1e-6 of the others), a near-sphere, each turned
+/// off the link axes (so the eigenvalue computation matters).
+#[test]
+fn extreme_valid_bodies_are_accepted() {
+    let mut rng = gearbot_tests::rng::Rng::new(77);
+    let shapes = [
+        [0.01, 0.04, 0.05],
+        [0.02, 0.02, 0.04],
+        [1e-7, 0.1, 0.1],
+        [0.1, 0.1, 0.1 + 1e-9],
+        [0.3, 0.3, 0.3],
+    ];
+    for d in shapes {
+        for _ in 0..50 {
+            let r = gearbot_tests::lagrange::rot_axis(
+                &nalgebra::Vector3::from(rng.unit_vector()),
+                rng.range(-3.0, 3.0),
+            );
+            let i =
+                r * nalgebra::Matrix3::from_diagonal(&nalgebra::Vector3::from(d)) * r.transpose();
+            let mut s = good();
+            s.links[1].inertia =
+                core::array::from_fn(|a| core::array::from_fn(|b| 0.5 * (i[(a, b)] + i[(b, a)])));
+            if let Err(e) = Model::new(&s) {
+                panic!("f64 refused principal moments {d:?}: {e}");
+            }
+            if let Err(e) = Model::<f32, 3>::new(&gearbot_tests::cast_spec(&s)) {
+                panic!("f32 refused principal moments {d:?}: {e}");
+            }
+        }
+    }
+}
+
+/// `Sym3::eigenvalues` (used by the inertia checks) against nalgebra's
+/// symmetric eigen-solver: `≤ 1e-13 · ‖I‖` in f64, `≤ 2e-6 · ‖I‖` in f32,
+/// including repeated eigenvalues.
+#[test]
+fn inertia_eigenvalues_are_accurate() {
+    use gearbot_core::spatial::Sym3;
+    let mut rng = gearbot_tests::rng::Rng::new(78);
+    for k in 0..2000 {
+        let mut d: [f64; 3] = core::array::from_fn(|_| rng.log_range(1e-6, 10.0));
+        if k % 3 == 0 {
+            d[1] = d[0];
+        }
+        if k % 5 == 0 {
+            d[2] = d[0];
+        }
+        let r = gearbot_tests::lagrange::rot_axis(
+            &nalgebra::Vector3::from(rng.unit_vector()),
+            rng.range(-3.0, 3.0),
+        );
+        let m = r * nalgebra::Matrix3::from_diagonal(&nalgebra::Vector3::from(d)) * r.transpose();
+        let m = (m + m.transpose()) * 0.5;
+        let mut want: Vec<f64> = m.symmetric_eigen().eigenvalues.iter().copied().collect();
+        want.sort_by(f64::total_cmp);
+        let s = Sym3 {
+            xx: m[(0, 0)],
+            yy: m[(1, 1)],
+            zz: m[(2, 2)],
+            xy: m[(0, 1)],
+            xz: m[(0, 2)],
+            yz: m[(1, 2)],
+        };
+        let norm = want[2].abs();
+        let got = s.eigenvalues();
+        let got32 = s.cast::<f32>().eigenvalues();
+        for i in 0..3 {
+            assert!(
+                (got[i] - want[i]).abs() <= 1e-13 * norm,
+                "{d:?}: {got:?} vs {want:?}"
+            );
+            assert!(
+                (f64::from(got32[i]) - want[i]).abs() <= 2e-6 * norm,
+                "{d:?}: f32 {got32:?} vs {want:?}"
+            );
+        }
+    }
+}
