@@ -28,8 +28,14 @@ where() {
     done
 }
 "$objdump" -d --no-show-raw-insn "$elf" | awk -v roots="$roots" -v forbid="$forbid" -v label="$label" '
+function strtonum_hex(h,    i, c, v) {
+    v = 0; h = tolower(h)
+    for (i = 1; i <= length(h); i++) { c = index("0123456789abcdef", substr(h, i, 1)); v = v * 16 + c - 1 }
+    return v
+}
 /^[0-9a-f]+ <[^>]+>:$/ {
-    cur = $2; sub(/^</, "", cur); sub(/>:$/, "", cur); fn[cur] = 1; next
+    cur = $2; sub(/^</, "", cur); sub(/>:$/, "", cur); fn[cur] = 1
+    start[cur] = strtonum_hex($1); order[++nfn] = cur; next
 }
 cur != "" && /<[^>]+>/ {
     # the mnemonic is the first field after the address
@@ -67,6 +73,11 @@ END {
         }
         if (f in indirect) printf "  note: indirect call in %s (not followed)\n", f
     }
-    printf "callgraph: %d roots, %d reachable functions, %d call sites: %s\n", nroots, n, bad, label
+    # Code bytes of the reachable functions (a function runs to the next
+    # symbol: literal pools and padding included).
+    for (i = 1; i < nfn; i++) size[order[i]] = start[order[i + 1]] - start[order[i]]
+    bytes = 0
+    for (i = 0; i < n; i++) bytes += size[queue[i]]
+    printf "callgraph: %d roots, %d reachable functions, %d code bytes, %d call sites: %s\n", nroots, n, bytes, bad, label
     exit bad > 0 ? 1 : 0
 }' | where

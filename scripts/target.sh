@@ -182,6 +182,10 @@ check_size() { # NAME ELF
     return $fail
 }
 
+SOFT_DOUBLE='^__aeabi_(d[a-z0-9]+|[a-z0-9]+2d)$|^__[a-z]+df[23]$|^__(extendsfdf2|truncdfsf2)$'
+PANICS='core9panicking|panic_bounds_check|slice_index_fail|slice_(start|end)_index_len_fail|panic_fmt|rust_begin_unwind'
+ALLOC='__rust_alloc|__rust_alloc_zeroed|__rust_realloc|__rust_dealloc|__rg_alloc|__rdl_alloc|__rust_no_alloc_shim'
+
 cmd_qemu() {
     say "QEMU images (mps2-an386, Cortex-M4F, -icount shift=0)"
     build_images
@@ -220,6 +224,14 @@ cmd_qemu() {
             fail=1
         fi
         check_size "$name" "$elf" || fail=1
+        # Flash taken by each preset's control step: code reachable from it
+        # (panic entry points are leaves: their formatting is not counted).
+        for preset in 2r:planar_2r 6r:puma560; do
+            local bytes
+            bytes=$(scripts/target-callgraph.sh "$elf" "^gb_cp_step_${preset%%:*}\$" "$PANICS" panic |
+                sed -n 's/.* functions, \([0-9]*\) code bytes.*/\1/p')
+            echo "flash $trig ${preset#*:} control_step_code_bytes $bytes" >>"$icount_new"
+        done
     done
     # Instruction counts: compare with the committed file, warn only.
     if [ -f ci/expected/qemu-icount.txt ]; then
@@ -237,10 +249,6 @@ cmd_qemu() {
     grep -v '^#' ci/expected/qemu-icount.txt | sed 's/^/    /'
     [ $fail = 0 ] || die "QEMU run (see above)"
 }
-
-SOFT_DOUBLE='^__aeabi_(d[a-z0-9]+|[a-z0-9]+2d)$|^__[a-z]+df[23]$|^__(extendsfdf2|truncdfsf2)$'
-PANICS='core9panicking|panic_bounds_check|slice_index_fail|slice_(start|end)_index_len_fail|panic_fmt|rust_begin_unwind'
-ALLOC='__rust_alloc|__rust_alloc_zeroed|__rust_realloc|__rust_dealloc|__rg_alloc|__rdl_alloc|__rust_no_alloc_shim'
 
 demangle() { llvm-cxxfilt-22 | sed -E 's/::h?[0-9a-f]{16}//g'; }
 

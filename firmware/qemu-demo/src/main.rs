@@ -28,6 +28,8 @@ use gearbot_core::spatial::Vec3;
 use gearbot_core::{presets, Data, Model};
 use gearbot_fw::drivers::MotorConfig;
 use gearbot_fw::hal::Counter;
+use gearbot_fw::supervisor::{FaultSet, Observation, Supervisor, SupervisorConfig};
+use gearbot_fw::telemetry::{Overflow, Sample, Telemetry};
 use gearbot_fw::ik::{self, Elbow};
 use gearbot_fw::trajectory::{JointMove, Profile};
 use gearbot_fw::{Controller, ControllerConfig, JointActuator, JointSensor, SafetyState};
@@ -615,12 +617,56 @@ fn measurements(r2: &Run, r6: &Run) {
         black_box(mv.sample(&start, k as f32 * 0.01));
     });
     hprintln!("@icount {} part joint_move_sample_6 {}", TRIG, n);
+    // The supervisor's check and the telemetry record of a 6-joint step.
+    if let Ok(mut sup) = Supervisor::new(SupervisorConfig::from_model(&puma), PERIOD) {
+        let errs = [None; 6];
+        let sat = [false; 6];
+        let n = icount::per_call(REPS, |k| {
+            let q = q6(k);
+            let obs = Observation {
+                sensor_error: &errs,
+                q: &q,
+                qd: &v6,
+                q_ref: Some(&q),
+                command_finite: true,
+                saturated: &sat,
+                setpoint_age: None,
+                elapsed_ticks: 0,
+            };
+            black_box(sup.check(&obs));
+        });
+        hprintln!("@icount {} part supervisor_check_6 {}", TRIG, n);
+    }
+    let mut tel = Telemetry::<6, 32>::new(Overflow::OverwriteOldest, 1);
+    let n = icount::per_call(REPS, |k| {
+        tel.record(Sample {
+            step: k,
+            q: v6,
+            qd: v6,
+            q_ref: v6,
+            tau: v6,
+            state: SafetyState::Running,
+            faults: FaultSet::default(),
+        });
+        black_box(&mut tel);
+    });
+    hprintln!("@icount {} part telemetry_record_6 {}", TRIG, n);
     // Calibration: 100 `nop`s must count as 100 instructions.
     let nops = icount::per_call(REPS, |_| {
         // SAFETY: no operands, no memory, no stack: just 100 nops.
         unsafe { core::arch::asm!(".rept 100", "nop", ".endr", options(nomem, nostack)) };
     });
     hprintln!("@icount {} calibration nop_x100 {}", TRIG, nops);
+    // Static RAM a board needs per preset: the controller (model, workspace,
+    // queue, supervisor, telemetry of 32 samples) and the drivers.
+    use core::mem::size_of;
+    hprintln!("@ram {} planar_2r controller_bytes {}", TRIG, size_of::<Controller<2>>());
+    hprintln!("@ram {} puma560 controller_bytes {}", TRIG, size_of::<Controller<6>>());
+    hprintln!("@ram {} planar_2r model_bytes {}", TRIG, size_of::<Model<f32, 2>>());
+    hprintln!("@ram {} puma560 model_bytes {}", TRIG, size_of::<Model<f32, 6>>());
+    hprintln!("@ram {} puma560 data_bytes {}", TRIG, size_of::<Data<f32, 6>>());
+    hprintln!("@ram {} any as5047p_joint_sensor_bytes {}", TRIG, size_of::<rig::AbsSensor<'_>>());
+    hprintln!("@ram {} any motor_driver_bytes {}", TRIG, size_of::<rig::Motor<'_>>());
     hprintln!("@stack {} planar_2r control_step {}", TRIG, r2.step_stack);
     hprintln!("@stack {} puma560 control_step {}", TRIG, r6.step_stack);
 }
