@@ -8,7 +8,7 @@ use crate::error::FileError;
 use crate::plant::MotorParams;
 use crate::presets::preset_file;
 use crate::robot_file::{AnySpec, PayloadFile, RobotFile, Source};
-use crate::traj::{planar_ik, ElbowKind, ProfileKind};
+use crate::traj::{planar_ik, tip_ik, ElbowKind, ProfileKind};
 use serde::de::{self, SeqAccess, Visitor};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use std::fmt;
@@ -98,10 +98,12 @@ pub struct MoveSpec {
     /// Joint target, rad (m).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub target: Option<Vec<f64>>,
-    /// Or a tip target `[x, y]` in m (planar 2R arms: closed-form IK).
+    /// Or a tip target in the base frame, m: `[x, y]` for a planar 2R arm
+    /// (closed-form IK), `[x, y, z]` for any arm (damped least squares from
+    /// the previous position; the tip is the last link's frame origin).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub tip: Option<[f64; 2]>,
-    /// Elbow for `tip` (default down).
+    pub tip: Option<Vec<f64>>,
+    /// Elbow for a planar `tip` (default down).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub elbow: Option<ElbowKind>,
     /// Duration, s.
@@ -119,9 +121,10 @@ pub struct TrajectorySpec {
     /// planar arm, else zeros).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub initial: Option<Vec<f64>>,
-    /// Or the start tip position `[x, y]`, m (planar 2R).
+    /// Or the start tip position, m, as for [`MoveSpec::tip`] (the
+    /// iterative solution starts from zeros).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub initial_tip: Option<[f64; 2]>,
+    pub initial_tip: Option<Vec<f64>>,
     /// When the first move starts, s.
     #[serde(default)]
     pub start_time: f64,
@@ -292,6 +295,18 @@ pub enum SensorKind {
     Quadrature,
 }
 
+/// Where an encoder is mounted.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum SensorSide {
+    /// On the motor shaft: the gear ratio multiplies the resolution, and
+    /// the firmware's multi-turn tracking counts the motor's turns.
+    #[default]
+    Motor,
+    /// On the joint (output) side: one encoder turn per joint turn.
+    Joint,
+}
+
 /// Sensors.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -299,6 +314,9 @@ pub struct SensorSpec {
     /// Encoder kind (all joints).
     #[serde(default)]
     pub kind: SensorKind,
+    /// Where the encoders sit (all joints).
+    #[serde(default)]
+    pub side: SensorSide,
     /// Gaussian noise, LSB (AS5047P only).
     #[serde(default)]
     pub noise_lsb: f64,
@@ -581,7 +599,6 @@ impl Scenario {
             (rf, spec)
         };
         let n = spec.joints();
-        let is_planar = is_planar_2r(&spec);
         s.robot = RobotSource {
             preset: None,
             file: None,
@@ -591,8 +608,19 @@ impl Scenario {
             .trajectory
             .clone()
             .ok_or_else(|| whole("missing `[trajectory]`".into()))?;
-        let l = gearbot_core::presets::PLANAR_2R_LINK_LENGTH;
-        let q0 = match (&traj.initial, traj.initial_tip) {
+        let planar = planar_2r_lengths(&spec);
+        let solve = |tip: &[f64],
+                     elbow: Option<ElbowKind>,
+                     from: &[f64]|
+         -> Result<Vec<f64>, String> {
+            match (tip, planar) {
+                ([x, y], Some((l1, l2))) => planar_ik(*x, *y, l1, l2, elbow.unwrap_or_default()).map(|q| q.to_vec()),
+                ([_, _], None) => Err("a 2-D tip target needs a planar 2R arm (two revolute DH joints, no twist or offset); give [x, y, z]".into()),
+                ([x, y, z], _) => tip_ik(&spec, from, [*x, *y, *z]),
+                _ => Err(format!("a tip has 2 (planar 2R) or 3 coordinates, not {}", tip.len())),
+            }
+        };
+        let q0 = match (&traj.initial, &traj.initial_tip) {
             (Some(_), Some(_)) => {
                 return Err(whole(
                     "[trajectory]: give `initial` or `initial_tip`, not both".into(),
@@ -600,15 +628,9 @@ impl Scenario {
             }
             (Some(q), None) => q.clone(),
             (None, Some(tip)) => {
-                if !is_planar {
-                    return Err(whole(
-                        "[trajectory] initial_tip: tip targets need a planar 2R arm (two revolute joints)".into(),
-                    ));
-                }
-                let elbow = traj.moves.first().and_then(|m| m.elbow).unwrap_or_default();
-                planar_ik(tip[0], tip[1], l, l, elbow)
+                let elbow = traj.moves.first().and_then(|m| m.elbow);
+                solve(tip, elbow, &vec![0.0; n])
                     .map_err(|m| whole(format!("[trajectory] initial_tip: {m}")))?
-                    .to_vec()
             }
             (None, None) => vec![0.0; n],
         };
@@ -621,19 +643,12 @@ impl Scenario {
         traj.initial = Some(q0.clone());
         traj.initial_tip = None;
         let mut end_time = traj.start_time;
+        let mut previous = q0.clone();
         for (i, m) in traj.moves.iter_mut().enumerate() {
-            let target = match (&m.target, m.tip) {
+            let target = match (&m.target, &m.tip) {
                 (Some(t), None) => t.clone(),
-                (None, Some(tip)) => {
-                    if !is_planar {
-                        return Err(whole(format!(
-                            "[[trajectory.moves]] {i}: tip targets need a planar 2R arm"
-                        )));
-                    }
-                    planar_ik(tip[0], tip[1], l, l, m.elbow.unwrap_or_default())
-                        .map_err(|e| whole(format!("[[trajectory.moves]] {i}: {e}")))?
-                        .to_vec()
-                }
+                (None, Some(tip)) => solve(tip, m.elbow, &previous)
+                    .map_err(|e| whole(format!("[[trajectory.moves]] {i}: {e}")))?,
                 _ => {
                     return Err(whole(format!(
                         "[[trajectory.moves]] {i}: give exactly one of `target` or `tip`"
@@ -652,6 +667,7 @@ impl Scenario {
                 )));
             }
             end_time += m.duration;
+            previous = target.clone();
             m.target = Some(target);
             m.tip = None;
             m.elbow = None;
@@ -772,18 +788,20 @@ impl Scenario {
     }
 }
 
-/// Two revolute joints with DH `a` of the planar preset's link length and
-/// zero twist: closed-form IK applies.
-fn is_planar_2r(spec: &AnySpec) -> bool {
+/// The link lengths of a planar 2R arm (two revolute joints, standard DH
+/// with no twist, offset or angle offset), for closed-form IK.
+fn planar_2r_lengths(spec: &AnySpec) -> Option<(f64, f64)> {
     use gearbot_core::model::{Geometry, JointKind};
-    let l = gearbot_core::presets::PLANAR_2R_LINK_LENGTH;
-    match spec {
-        AnySpec::J2(s) => s.joints.iter().all(|j| {
-            j.kind == JointKind::Revolute
-                && matches!(j.geometry, Geometry::Dh { a, alpha, d, .. } if (a - l).abs() < 1e-12 && alpha == 0.0 && d == 0.0)
-        }),
-        _ => false,
-    }
+    let AnySpec::J2(s) = spec else { return None };
+    let len = |j: usize| match (s.joints[j].kind, s.joints[j].geometry) {
+        (JointKind::Revolute, Geometry::Dh { a, alpha, d, theta })
+            if alpha == 0.0 && d == 0.0 && theta == 0.0 && a > 0.0 =>
+        {
+            Some(a)
+        }
+        _ => None,
+    };
+    Some((len(0)?, len(1)?))
 }
 
 /// Reads and resolves a scenario file (or the default scenario for `None`).

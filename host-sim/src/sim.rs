@@ -318,9 +318,13 @@ fn run_n<const N: usize>(
     let max_duty = sc.drive.pwm_max_duty;
 
     // Peripherals and the firmware's drivers.
-    let ratio: [f64; N] = core::array::from_fn(|j| spec.actuators[j].gear_ratio);
+    // Encoder turns per joint unit: the gear ratio on the motor side, 1 on the joint side.
+    let ratio: [f64; N] = core::array::from_fn(|j| match sc.sensor.side {
+        crate::scenario::SensorSide::Motor => spec.actuators[j].gear_ratio,
+        crate::scenario::SensorSide::Joint => 1.0,
+    });
     let mount: [f64; N] = core::array::from_fn(|_| rng.random::<f64>() * TAU);
-    let motor_angle = |q: &[f64; N], j: usize| ratio[j] * q[j] + mount[j];
+    let encoder_angle = |q: &[f64; N], j: usize| ratio[j] * q[j] + mount[j];
     let mut bridges = Vec::new();
     let mut handles = Vec::new();
     let mut drivers = Vec::new();
@@ -347,7 +351,7 @@ fn run_n<const N: usize>(
         let cfg =
             MotorConfig::from_model(&model32, j, electrical).ok_or_else(|| anyhow!("joint {j}"))?;
         drivers.push(MotorDriver::new(pwm, dir, en, cfg).map_err(|e| anyhow!("joint {j}: {e}"))?);
-        let angle0 = motor_angle(&q0, j);
+        let angle0 = encoder_angle(&q0, j);
         let observer = ObserverConfig {
             bandwidth: sc.control.observer_bandwidth as f32,
             damping: sc.control.observer_damping as f32,
@@ -568,7 +572,7 @@ fn run_n<const N: usize>(
         }
         // Sample the sensors (held for this step).
         for (j, h) in handles.iter().enumerate() {
-            h.set_angle(motor_angle(&plant.q, j));
+            h.set_angle(encoder_angle(&plant.q, j));
         }
         // References.
         if traj.stream {

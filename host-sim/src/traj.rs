@@ -88,21 +88,52 @@ pub enum ElbowKind {
     Up,
 }
 
-/// Closed-form planar 2R inverse kinematics (`x = l1 c1 + l2 c12`).
+/// Closed-form planar 2R inverse kinematics (`x = l1 c1 + l2 c12`): the
+/// firmware's own `gearbot_fw::ik::planar_2r`, in `f64`.
 ///
 /// # Errors
-/// A target out of reach.
+/// A target out of reach, or non-finite input.
 pub fn planar_ik(x: f64, y: f64, l1: f64, l2: f64, elbow: ElbowKind) -> Result<[f64; 2], String> {
-    let c2 = (x * x + y * y - l1 * l1 - l2 * l2) / (2.0 * l1 * l2);
-    if !(-1.0 - 1e-6..=1.0 + 1e-6).contains(&c2) {
-        return Err(format!("point ({x}, {y}) m is out of the arm's reach"));
-    }
-    let mut q2 = c2.clamp(-1.0, 1.0).acos();
-    if elbow == ElbowKind::Up {
-        q2 = -q2;
-    }
-    let q1 = y.atan2(x) - (l2 * q2.sin()).atan2(l1 + l2 * q2.cos());
-    Ok([q1, q2])
+    let e = match elbow {
+        ElbowKind::Down => gearbot_fw::ik::Elbow::Down,
+        ElbowKind::Up => gearbot_fw::ik::Elbow::Up,
+    };
+    gearbot_fw::ik::planar_2r(x, y, l1, l2, e).map_err(|err| match err {
+        gearbot_fw::ik::IkError::Unreachable => {
+            format!("point ({x}, {y}) m is out of the arm's reach")
+        }
+        other => format!("point ({x}, {y}) m: {other}"),
+    })
+}
+
+/// Damped-least-squares inverse kinematics of the tip (the last link's
+/// frame origin) to `target` (base frame, m), from `q0`: the firmware's
+/// `gearbot_fw::ik::damped_least_squares`, in `f64`.
+///
+/// # Errors
+/// No convergence (target out of reach) or a model that does not build.
+pub fn tip_ik(
+    spec: &crate::robot_file::AnySpec,
+    q0: &[f64],
+    target: [f64; 3],
+) -> Result<Vec<f64>, String> {
+    use gearbot_core::spatial::Vec3;
+    crate::with_spec!(spec, s => {
+        let model = gearbot_core::Model::new(s).map_err(|e| e.to_string())?;
+        let mut data = gearbot_core::Data::new();
+        let start = core::array::from_fn(|j| q0.get(j).copied().unwrap_or(0.0));
+        let config = gearbot_fw::ik::DlsConfig { max_iterations: 2000, ..Default::default() };
+        gearbot_fw::ik::damped_least_squares(
+            &model,
+            &mut data,
+            &start,
+            Vec3::from_array(target),
+            Vec3::zero(),
+            &config,
+        )
+        .map(|q| q.to_vec())
+        .map_err(|e| format!("tip {target:?} m: {e}"))
+    })
 }
 
 /// The planar-arm document's move (`PLANAR_2R_MOVE`) in joint space, with

@@ -276,3 +276,72 @@ fn puma560_tracks() {
         assert_eq!(j.saturation_steps, 0, "{}", s.text());
     }
 }
+
+fn inline(name: &str, text: &str) -> RunOutput {
+    let p = Path::new(name);
+    let r = Scenario::parse(p, text)
+        .unwrap_or_else(|e| panic!("{e}"))
+        .resolve(p, text)
+        .unwrap_or_else(|e| panic!("{e}"));
+    sim::run(&r, false).unwrap()
+}
+
+/// Encoders on the joint side (one AS5047P turn per joint turn: 0.38 mrad
+/// per count, half the motor side's resolution here).
+#[test]
+fn joint_side_encoders_track() {
+    let text = format!(
+        "{}\n[sensor]\nside = \"joint\"\n",
+        scenario::DEFAULT_SCENARIO
+    );
+    let out = inline("joint-side.toml", &text);
+    let s = &out.summary;
+    assert!(s.first_fault.is_none(), "{}", s.text());
+    for j in &s.joints {
+        assert!(j.peak_error < 4e-3, "{}", s.text());
+    }
+}
+
+/// A Cartesian tip target on a 6-joint arm goes through the firmware's
+/// damped-least-squares IK at resolve time.
+#[test]
+fn tip_targets_on_any_arm_use_dls() {
+    use gearbot_core::algorithm::tip_position;
+    use gearbot_core::spatial::Vec3;
+    let spec = gearbot_core::presets::puma560_spec::<f64>();
+    let model = gearbot_core::Model::new(&spec).unwrap();
+    let mut data = gearbot_core::Data::new();
+    let want = tip_position(
+        &model,
+        &mut data,
+        &[0.3, 0.5, -0.6, 0.2, 0.4, 0.1],
+        Vec3::zero(),
+    );
+    let text = format!(
+        "name = \"puma-tip\"\n[robot]\npreset = \"puma560\"\n[trajectory]\n[[trajectory.moves]]\ntip = [{}, {}, {}]\nduration = 1.0\n",
+        want.x, want.y, want.z
+    );
+    let p = Path::new("puma-tip.toml");
+    let r = Scenario::parse(p, &text)
+        .unwrap()
+        .resolve(p, &text)
+        .unwrap();
+    let q = r.scenario.trajectory.as_ref().unwrap().moves[0]
+        .target
+        .clone()
+        .unwrap();
+    let q: [f64; 6] = q.try_into().unwrap();
+    let got = tip_position(&model, &mut data, &q, Vec3::zero());
+    assert!((got - want).norm() < 1e-5, "{got:?} vs {want:?}");
+    // Out of reach: refused with the reason.
+    let far = text.replace(&format!("tip = [{}", want.x), "tip = [5.0");
+    let e = Scenario::parse(p, &far)
+        .unwrap()
+        .resolve(p, &far)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("[[trajectory.moves]] 0") && e.contains("no convergence"),
+        "{e}"
+    );
+}
