@@ -181,17 +181,26 @@ where
     I: IntoIterator<Item = S>,
     S: Into<std::ffi::OsString> + Clone,
 {
-    let cli = Cli::try_parse_from(args).map_err(|e| {
+    let cli = match Cli::try_parse_from(args) {
+        Ok(c) => c,
         // Help and version are not errors.
-        if matches!(
-            e.kind(),
-            clap::error::ErrorKind::DisplayHelp | clap::error::ErrorKind::DisplayVersion
-        ) {
-            let _ = e.print();
-            std::process::exit(0);
+        Err(e)
+            if matches!(
+                e.kind(),
+                clap::error::ErrorKind::DisplayHelp | clap::error::ErrorKind::DisplayVersion
+            ) =>
+        {
+            e.print()?;
+            return Ok(());
         }
-        anyhow::anyhow!("{e}")
-    })?;
+        Err(e) => bail!(
+            "{}",
+            e.render()
+                .to_string()
+                .trim_start_matches("error: ")
+                .trim_end()
+        ),
+    };
     let command = cli.command.unwrap_or(Command::Run {
         scenario: None,
         seed: None,
