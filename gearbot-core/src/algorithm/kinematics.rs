@@ -6,7 +6,9 @@ use crate::spatial::{Transform, Vec3};
 use crate::{Data, Model, Real};
 
 /// Pose of link `i`'s frame (the DH / URDF frame its data were given in) in
-/// the base frame, `base_x_link`, for configuration `q`.
+/// the base frame, `base_x_link`, for configuration `q`. An `i` past the
+/// last link gives the last link's pose; a model without joints gives the
+/// identity (the base).
 pub fn link_pose<T: Real, const N: usize>(
     model: &Model<T, N>,
     data: &mut Data<T, N>,
@@ -14,17 +16,18 @@ pub fn link_pose<T: Real, const N: usize>(
     i: usize,
 ) -> Transform<T> {
     place_joints(model, data, q);
+    let Some(last) = N.checked_sub(1) else {
+        return Transform::identity();
+    };
+    let i = i.min(last);
     let mut x = Transform::identity();
-    for k in 0..=i.min(N.saturating_sub(1)) {
+    for k in 0..=i {
         x = x.compose(&Transform {
             rot: data.rot[k],
             pos: data.pos[k],
         });
     }
-    match N.checked_sub(1) {
-        Some(last) => x.compose(&model.joint_x_link[i.min(last)]),
-        None => x,
-    }
+    x.compose(&model.joint_x_link[i])
 }
 
 /// Base-frame position of `tool`, a point given in the last link's frame, m.
