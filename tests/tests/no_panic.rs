@@ -296,3 +296,17 @@ proptest! {
         }
     }
 }
+
+/// A robot with no joints is a valid (if useless) model: nothing panics.
+#[test]
+fn zero_joints() {
+    let spec = RobotSpec::<f64, 0> {
+        joints: [],
+        links: [],
+        actuators: [],
+        gravity: [0.0, 0.0, -9.81],
+        payload: None,
+    };
+    let mut m = Model::new(&spec).unwrap();
+    exercise(&mut m, &[1.0], None, true);
+}
