@@ -188,10 +188,39 @@ fn planar_gearbox(planets: u8) -> gearbot_core::actuator::Gearbox<f64> {
     }
 }
 
-fn random_models<const N: usize>(seed: u64, models: usize, states: usize) {
+/// What the random robots contained, to show the test covers it.
+#[derive(Default)]
+struct Coverage {
+    prismatic: usize,
+    carriers: std::collections::HashSet<String>,
+    non_parallel_rotors: usize,
+    gearboxes: usize,
+    payloads: usize,
+}
+
+fn random_models<const N: usize>(seed: u64, models: usize, states: usize, cov: &mut Coverage) {
+    use gearbot_core::actuator::Carrier;
+    use gearbot_core::model::JointKind;
     let mut rng = Rng::new(seed);
     for k in 0..scaled(models) {
         let robot = random_robot::<N>(&mut rng, Options::default());
+        let spec = &robot.spec;
+        cov.prismatic += spec
+            .joints
+            .iter()
+            .filter(|j| j.kind == JointKind::Prismatic)
+            .count();
+        for a in &spec.actuators {
+            for r in &a.rotors {
+                cov.carriers.insert(match r.carrier {
+                    Carrier::Link(_) => "Link".to_string(),
+                    c => format!("{c:?}"),
+                });
+                cov.non_parallel_rotors += usize::from(r.axis[2].abs() < 0.99);
+            }
+        }
+        cov.gearboxes += robot.gearboxes.len();
+        cov.payloads += usize::from(spec.payload.is_some());
         let lag = Lagrange::from_spec(&robot.spec);
         compare(
             &format!("random N={N} #{k}"),
@@ -204,13 +233,22 @@ fn random_models<const N: usize>(seed: u64, models: usize, states: usize) {
     }
 }
 
+/// Random DH / modified DH / URDF robots, revolute and prismatic joints,
+/// random valid inertias, rotors on the base, inboard, outboard and any
+/// link with random (non-parallel) axes, rigid parts, gearboxes, payloads.
 #[test]
 fn random_models_agree_with_lagrange() {
-    random_models::<1>(10, 40, 5);
-    random_models::<2>(11, 40, 5);
-    random_models::<3>(12, 40, 4);
-    random_models::<5>(13, 25, 3);
-    random_models::<7>(14, 10, 3);
+    let mut cov = Coverage::default();
+    random_models::<1>(10, 40, 5, &mut cov);
+    random_models::<2>(11, 40, 5, &mut cov);
+    random_models::<3>(12, 40, 4, &mut cov);
+    random_models::<5>(13, 25, 3, &mut cov);
+    random_models::<7>(14, 10, 3, &mut cov);
+    for c in ["Base", "Inboard", "Outboard", "Link"] {
+        assert!(cov.carriers.contains(c), "no rotor carried by {c}");
+    }
+    assert!(cov.prismatic >= 20 && cov.non_parallel_rotors >= 50);
+    assert!(cov.gearboxes >= 10 && cov.payloads >= 20);
 }
 
 /// Gearbox-driven joints, with the gearboxes modelled member by member from
