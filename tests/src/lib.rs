@@ -6,6 +6,22 @@
 //!   potential), built from a [`RobotSpec`] only;
 //! - [`random`]: random physically valid robots and states;
 //! - [`rng`]: a seeded generator, so every test is deterministic.
+//!
+//! The checks themselves are the integration tests in `tests/` (run
+//! `cargo test -p gearbot-tests --release`; each file states its
+//! tolerances): `lagrange_vs_rnea` (the independent route on every preset,
+//! random robots and member-by-member gearboxes), `lagrange_reference` (the
+//! reference checked against itself), `cross_checks` (RNEA columns vs CRBA,
+//! forward vs inverse dynamics with friction, energies, power balance,
+//! payload), `closed_forms`, `friction_and_drives`, `f32_vs_f64`,
+//! `bad_inputs`, `no_panic` (proptest) and `micromath_accuracy`.
+//!
+//! `--features micromath` switches gearbot-core's `micromath` feature on for
+//! the whole build (Cargo unifies features), so every `f32` result then uses
+//! micromath's trigonometry: `micromath_accuracy` additionally checks the
+//! routing, and `f32_vs_f64` detects it ([`micromath_active`]) and widens its
+//! bound. Without the feature, `micromath_accuracy` tests micromath's
+//! functions directly and the other tests run on libm.
 
 pub mod lagrange;
 pub mod random;
