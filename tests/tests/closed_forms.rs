@@ -228,3 +228,19 @@ fn gantry_closed_form() {
         }
     }
 }
+
+/// PUMA 560 gravity torques at `qz` against the published value of Corke's
+/// Robotics Toolbox (`p560.gravload(qz)` = `[0, 37.4837, 0.2489, 0, 0, 0]`
+/// N·m, same Armstrong–Khatib–Burdick parameters, standard DH): tolerance
+/// 5e-5 N·m (the toolbox prints four decimals). The rotors are massless
+/// and the link-1 mass deviation sits on the joint-1 axis, so neither
+/// changes gravity.
+#[test]
+fn puma560_gravity_matches_corke() {
+    let model = presets::puma560::<f64>().unwrap();
+    let g = *gearbot_core::algorithm::gravity_torques(&model, &mut Data::new(), &[0.0; 6]);
+    let corke = [0.0, 37.4837, 0.2489, 0.0, 0.0, 0.0];
+    for i in 0..6 {
+        assert!((g[i] - corke[i]).abs() < 5e-5, "{g:?} vs {corke:?}");
+    }
+}
