@@ -221,3 +221,58 @@ fn wrap_pi_range() {
     }
     assert!(wrap_pi(f32::NAN).is_nan());
 }
+
+/// The observer as it was written before its 32-bit fast paths: `I48F16`
+/// throughout, `i64` float conversions. The fast paths must give the same
+/// bits everywhere, including past the `i32` ranges (huge counts, huge
+/// errors, huge steps).
+struct ReferenceObserver {
+    position: Option<fixed::types::I48F16>,
+    velocity: f32,
+    kp: f32,
+    ki: f32,
+    period: f32,
+}
+
+impl ReferenceObserver {
+    fn update(&mut self, measured: i64) -> f32 {
+        use fixed::types::I48F16;
+        let m = I48F16::saturating_from_num(measured);
+        let Some(p) = self.position else {
+            self.position = Some(m);
+            return 0.0;
+        };
+        let e: f32 = m.saturating_sub(p).saturating_to_num();
+        self.velocity += self.ki * e * self.period;
+        let step = (self.velocity + self.kp * e) * self.period;
+        self.position = Some(p.saturating_add(I48F16::from_bits((step * 65_536.0) as i64)));
+        self.velocity + self.kp * e
+    }
+}
+
+#[test]
+fn observer_fast_paths_match_the_wide_arithmetic() {
+    let (w, z, t) = (300.0f32, 1.0f32, 0.001f32);
+    let mut fast = TrackingObserver::new(observer(w)).unwrap();
+    let mut reference = ReferenceObserver {
+        position: None,
+        velocity: 0.0,
+        kp: 2.0 * z * w,
+        ki: w * w,
+        period: t,
+    };
+    // Small motion, a jump beyond 2^15 counts (error beyond the i32 fast
+    // path), counts beyond i32, beyond I48F16's range (saturation), back.
+    let mut inputs: Vec<i64> = (0..200).map(|k| k * 37 - 1000).collect();
+    inputs.extend((0..50).map(|k| 5_000_000 + k * 100_000));
+    inputs.extend((0..50).map(|k| (1i64 << 40) + k * 1_000_000_000));
+    inputs.extend((0..20).map(|k| i64::MAX - k));
+    inputs.extend((0..20).map(|k| i64::MIN + k));
+    inputs.extend((0..100).map(|k| k * 3));
+    for (k, &m) in inputs.iter().enumerate() {
+        let a = fast.update(m);
+        let b = reference.update(m);
+        assert_eq!(a.to_bits(), b.to_bits(), "sample {k}: {a} vs {b}");
+        assert_eq!(fast.position(), reference.position, "sample {k}");
+    }
+}

@@ -115,8 +115,15 @@ impl<E: MotorEncoder> JointSensor for JointEncoder<E> {
                 let counts = self.turns.update(raw);
                 let v = self.observer.update(counts);
                 let rel = counts.saturating_sub(self.zero_offset);
+                // One `i32 → f32` conversion below 2³¹ counts from zero (the
+                // same value as `i64 → f32`, which is a library call on the
+                // Cortex-M).
+                let rel = match i32::try_from(rel) {
+                    Ok(r) => r as f32,
+                    Err(_) => wide_to_f32(rel),
+                };
                 Ok(JointState {
-                    position: rel as f32 * self.rad_per_count,
+                    position: rel * self.rad_per_count,
                     velocity: v * self.rad_per_count,
                 })
             }
@@ -126,4 +133,12 @@ impl<E: MotorEncoder> JointSensor for JointEncoder<E> {
             }
         }
     }
+}
+
+/// `x as f32` for the rare count beyond `i32`, out of line and cold so that
+/// it is not evaluated speculatively (it is a library call on the Cortex-M).
+#[cold]
+#[inline(never)]
+fn wide_to_f32(x: i64) -> f32 {
+    x as f32
 }

@@ -27,6 +27,8 @@ pub fn signed_difference(old: u32, new: u32, bits: u32) -> i32 {
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct MultiTurn {
     bits: u32,
+    /// `32 − bits`: the shift of [`signed_difference`], precomputed.
+    shift: u32,
     last: Option<u32>,
     counts: i64,
 }
@@ -37,6 +39,7 @@ impl MultiTurn {
         let bits = if bits >= 1 && bits <= 32 { bits } else { 32 };
         Self {
             bits,
+            shift: 32 - bits,
             last: None,
             counts: 0,
         }
@@ -45,13 +48,16 @@ impl MultiTurn {
     /// Feeds one raw sample (bits above the width are ignored); returns the
     /// accumulated count. The first sample starts the count at its raw value,
     /// so an absolute encoder's first turn is absolute.
+    #[inline]
     pub fn update(&mut self, raw: u32) -> i64 {
-        let mask = u32::MAX.wrapping_shr(32 - self.bits);
-        let raw = raw & mask;
+        // `shift` is 0..=31: the mask keeps the low `bits` bits.
+        let raw = raw.wrapping_shl(self.shift).wrapping_shr(self.shift);
         match self.last {
             None => self.counts = i64::from(raw),
             Some(old) => {
-                let d = signed_difference(old, raw, self.bits);
+                // signed_difference(old, raw, bits) with the shift precomputed.
+                let d = (raw.wrapping_sub(old).wrapping_shl(self.shift) as i32)
+                    .wrapping_shr(self.shift);
                 self.counts = self.counts.saturating_add(i64::from(d));
             }
         }

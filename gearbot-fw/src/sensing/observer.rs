@@ -102,21 +102,29 @@ impl TrackingObserver {
     /// Feeds a measured position (counts); returns the speed estimate chosen
     /// by [`ObserverConfig::output`], counts/s. The first sample initializes
     /// the estimate.
+    ///
+    /// Cost: 32-bit arithmetic on the hot path. The `I48F16` difference
+    /// `θ_meas − θ̂` is converted with one `i32 → f32` conversion while it is
+    /// below 2¹⁵ counts, and the position step with one `f32 → i32` while it
+    /// is below 2¹⁵ counts per period (the tracking error and motion of any
+    /// sane loop); beyond that, the same saturating `i64` route as before, so
+    /// the result is identical over the whole range.
+    #[inline]
     pub fn update(&mut self, measured: i64) -> f32 {
-        let m = I48F16::saturating_from_num(measured);
+        let m = counts_to_fixed(measured);
         let Some(p) = self.position else {
             self.position = Some(m);
             self.velocity = 0.0;
             self.rate = 0.0;
             return 0.0;
         };
-        let e: f32 = m.saturating_sub(p).saturating_to_num();
+        let e = fixed_to_f32(m.saturating_sub(p));
         self.velocity += self.ki * e * self.period;
-        let step = (self.velocity + self.kp * e) * self.period;
-        self.position = Some(p.saturating_add(counts_fixed(step)));
-        self.rate = self.velocity + self.kp * e;
+        let rate = self.velocity + self.kp * e;
+        self.position = Some(p.saturating_add(counts_fixed(rate * self.period)));
+        self.rate = rate;
         match self.output {
-            SpeedOutput::Rate => self.rate,
+            SpeedOutput::Rate => rate,
             SpeedOutput::Integrator => self.velocity,
         }
     }
@@ -157,8 +165,57 @@ impl TrackingObserver {
 }
 
 /// `x` counts as `I48F16` without a panic path: `fixed`'s float conversions
-/// panic on NaN, while `f32 as i64` saturates (NaN → 0).
+/// panic on NaN, while `f32 as i64` saturates (NaN → 0). Below 2¹⁵ counts the
+/// `f32 → i32` conversion gives the same bits in one instruction.
 #[inline]
 fn counts_fixed(x: f32) -> I48F16 {
-    I48F16::from_bits((x * 65_536.0) as i64)
+    let s = x * 65_536.0;
+    // 2³¹: below it `s as i32` is exact truncation, the same as `s as i64`.
+    if s.abs() < 2_147_483_648.0 {
+        I48F16::from_bits(i64::from(s as i32))
+    } else {
+        counts_fixed_wide(s)
+    }
+}
+
+// The wide routes are out of line and cold, so that the compiler does not
+// evaluate them speculatively next to the fast ones (`i64 ↔ f32` are
+// library calls on the Cortex-M).
+#[cold]
+#[inline(never)]
+fn counts_fixed_wide(s: f32) -> I48F16 {
+    I48F16::from_bits(s as i64)
+}
+
+/// `I48F16::saturating_from_num(counts)`: a shift while `counts` fits in
+/// `i32` (2³¹ counts, 1.3·10⁵ turns of a 14-bit encoder).
+#[inline]
+fn counts_to_fixed(counts: i64) -> I48F16 {
+    match i32::try_from(counts) {
+        Ok(c) => I48F16::from_bits(i64::from(c) << 16),
+        Err(_) => counts_to_fixed_wide(counts),
+    }
+}
+
+#[cold]
+#[inline(never)]
+fn counts_to_fixed_wide(counts: i64) -> I48F16 {
+    I48F16::saturating_from_num(counts)
+}
+
+/// `x.saturating_to_num::<f32>()`: one `i32 → f32` conversion (round to
+/// nearest, exact scaling by 2⁻¹⁶) while the bits fit in `i32`, i.e. below
+/// 2¹⁵ counts.
+#[inline]
+fn fixed_to_f32(x: I48F16) -> f32 {
+    match i32::try_from(x.to_bits()) {
+        Ok(b) => b as f32 * (1.0 / 65_536.0),
+        Err(_) => fixed_to_f32_wide(x),
+    }
+}
+
+#[cold]
+#[inline(never)]
+fn fixed_to_f32_wide(x: I48F16) -> f32 {
+    x.saturating_to_num()
 }
