@@ -185,6 +185,8 @@ pub struct Summary {
     pub first_fault: Option<(f64, String)>,
     /// When the controller's state changed: `(t, new state)`.
     pub transitions: Vec<(f64, SafetyState)>,
+    /// Which joints are prismatic (their errors are in m, forces in N).
+    pub prismatic: Vec<bool>,
 }
 
 impl Summary {
@@ -206,6 +208,19 @@ impl Summary {
                 js.peak_torque,
                 js.peak_applied_torque,
                 js.saturation_steps
+            ));
+        }
+        if self.prismatic.iter().any(|p| *p) {
+            let which: Vec<String> = self
+                .prismatic
+                .iter()
+                .enumerate()
+                .filter(|(_, p)| **p)
+                .map(|(j, _)| (j + 1).to_string())
+                .collect();
+            s.push_str(&format!(
+                "(prismatic joints {}: errors in mm, forces in N)\n",
+                which.join(", ")
             ));
         }
         let links: Vec<String> = self
@@ -743,6 +758,11 @@ fn run_n<const N: usize>(
             faults,
             first_fault,
             transitions,
+            prismatic: spec
+                .joints
+                .iter()
+                .map(|j| j.kind == gearbot_core::model::JointKind::Prismatic)
+                .collect(),
         },
         joints: N,
     })

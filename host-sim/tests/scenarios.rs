@@ -345,3 +345,17 @@ fn tip_targets_on_any_arm_use_dls() {
         "{e}"
     );
 }
+
+/// Prismatic joints, modified DH, load-dependent friction (4 joints): the
+/// gantry tracks within 1 mm / 1 mrad, no fault, no saturation.
+#[test]
+fn gantry_tracks() {
+    let out = run("gantry_move");
+    let s = &out.summary;
+    assert_eq!(s.prismatic, vec![true, true, false, true]);
+    assert!(s.first_fault.is_none(), "{}", s.text());
+    for j in &s.joints {
+        assert!(j.peak_error < 1e-3, "{}", s.text());
+        assert_eq!(j.saturation_steps, 0, "{}", s.text());
+    }
+}
