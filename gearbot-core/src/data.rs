@@ -52,7 +52,11 @@ impl<T: Real, const N: usize> Data<T, N> {
         let z = Vec3::zero();
         Self {
             rot: [Mat3::identity(); N],
-            joint_rot: [JointRotation { pre: PreRotation::Identity, s: T::ZERO, c: T::ONE }; N],
+            joint_rot: [JointRotation {
+                pre: PreRotation::Identity,
+                s: T::ZERO,
+                c: T::ONE,
+            }; N],
             pos: [z; N],
             w: [z; N],
             dw: [z; N],

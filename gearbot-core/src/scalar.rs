@@ -275,7 +275,9 @@ mod tests {
         let mut check = |x: f32| {
             let (s, c) = sin_cos_f32(x);
             let xd = f64::from(x);
-            worst = worst.max((f64::from(s) - libm::sin(xd)).abs()).max((f64::from(c) - libm::cos(xd)).abs());
+            worst = worst
+                .max((f64::from(s) - libm::sin(xd)).abs())
+                .max((f64::from(c) - libm::cos(xd)).abs());
         };
         for i in -200_000..=200_000 {
             check(i as f32 * 0.032); // ±6400 rad

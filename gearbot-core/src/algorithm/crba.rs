@@ -68,7 +68,9 @@ pub fn crba<'d, T: Real, const N: usize>(
     for j in 0..N {
         for s in model.spins(j) {
             data.mass_matrix[j][j] += s.h2;
-            let Some(c) = s.carrier.filter(|&c| c < N) else { continue };
+            let Some(c) = s.carrier.filter(|&c| c < N) else {
+                continue;
+            };
             let mut a = s.axis;
             // Every joint at or inboard of the carrier, outermost first.
             for l in (0..N).rev().filter(|&l| l <= c) {

@@ -24,7 +24,11 @@ use crate::{Data, Model, Real};
 /// Factored joint rotations and origins for Newton–Euler: one sin/cos pair
 /// per revolute joint, the constant part applied in its classified form.
 #[inline]
-pub(crate) fn place_joints_factored<T: Real, const N: usize>(model: &Model<T, N>, data: &mut Data<T, N>, q: &[T; N]) {
+pub(crate) fn place_joints_factored<T: Real, const N: usize>(
+    model: &Model<T, N>,
+    data: &mut Data<T, N>,
+    q: &[T; N],
+) {
     for i in 0..N {
         let b = &model.bodies[i];
         let pre = &b.parent_x_joint;
@@ -33,9 +37,17 @@ pub(crate) fn place_joints_factored<T: Real, const N: usize>(model: &Model<T, N>
                 let (s, c) = (q[i] + b.angle_offset).sin_cos();
                 (s, c, pre.pos)
             }
-            JointKind::Prismatic => (b.offset_sin_cos.0, b.offset_sin_cos.1, pre.pos + pre.rot.col(2).scale(q[i])),
+            JointKind::Prismatic => (
+                b.offset_sin_cos.0,
+                b.offset_sin_cos.1,
+                pre.pos + pre.rot.col(2).scale(q[i]),
+            ),
         };
-        data.joint_rot[i] = JointRotation { pre: b.pre_rotation, s, c };
+        data.joint_rot[i] = JointRotation {
+            pre: b.pre_rotation,
+            s,
+            c,
+        };
         data.pos[i] = pos;
     }
 }

@@ -44,7 +44,10 @@ impl<T: Real> PreRotation<T> {
         } else if c.abs() <= tol && (s + T::ONE).abs() <= tol {
             PreRotation::XMinusQuarter
         } else {
-            PreRotation::X { c: alpha.cos(), s: alpha.sin() }
+            PreRotation::X {
+                c: alpha.cos(),
+                s: alpha.sin(),
+            }
         };
         (rot, theta)
     }
@@ -103,12 +106,20 @@ impl<T: Real> JointRotation<T> {
     #[inline(always)]
     pub fn tr_mul(&self, v: Vec3<T>) -> Vec3<T> {
         let u = self.pre.tr_mul(v);
-        Vec3::new(self.c * u.x + self.s * u.y, self.c * u.y - self.s * u.x, u.z)
+        Vec3::new(
+            self.c * u.x + self.s * u.y,
+            self.c * u.y - self.s * u.x,
+            u.z,
+        )
     }
 
     /// `R v = P Rz(φ) v`: joint coordinates to parent coordinates.
     #[inline(always)]
     pub fn mul(&self, v: Vec3<T>) -> Vec3<T> {
-        self.pre.mul(Vec3::new(self.c * v.x - self.s * v.y, self.s * v.x + self.c * v.y, v.z))
+        self.pre.mul(Vec3::new(
+            self.c * v.x - self.s * v.y,
+            self.s * v.x + self.c * v.y,
+            v.z,
+        ))
     }
 }
