@@ -314,7 +314,9 @@ impl<const N: usize> Lagrange<N> {
     /// derived here from the teeth counts: sun, ring, carrier, motor and each
     /// of the `n` planets as its own body on its orbit. The housing is the
     /// inboard link (the base for joint 0), the last stage's output member is
-    /// welded to the outboard link; every relative rate comes from Willis'
+    /// welded to the outboard link (and an output carrier carries its
+    /// planets); intermediate carriers turn on the housing with their planets
+    /// orbiting; every relative rate comes from Willis'
     /// relation `(w_s − w_c)/(w_r − w_c) = −Zr/Zs`,
     /// `(w_p − w_c)/(w_r − w_c) = Zr/Zp`. The gearbox axis must be the
     /// (revolute) joint axis, so a member turning at the output rate relative
@@ -334,6 +336,13 @@ impl<const N: usize> Lagrange<N> {
         };
         let u = a.cross(&helper).normalize();
         let v = a.cross(&u);
+        let helper = if a_out.x.abs() < 0.6 {
+            Vector3::x()
+        } else {
+            Vector3::y()
+        };
+        let u_out = a_out.cross(&helper).normalize();
+        let v_out = a_out.cross(&u_out);
         let mut new = Vec::new();
         let spinning = |link, mass, com, inertia, spin: f64, orbit: f64| Body {
             link,
@@ -420,15 +429,35 @@ impl<const N: usize> Lagrange<N> {
             let n = usize::from(s.planets);
             for i in 0..n {
                 let phi = 0.3 + 2.0 * std::f64::consts::PI * i as f64 / n as f64;
-                let place = c + (u * phi.cos() + v * phi.sin()) * s.orbit_radius;
-                new.push(spinning(
-                    housing,
-                    s.planet.mass,
-                    place,
-                    member(&s.planet, &a),
-                    wp,
-                    wc,
-                ));
+                if output_is(FixedMember::Carrier) {
+                    // Carried by the output carrier, i.e. the outboard link
+                    // (it bears their weight), spinning relative to it.
+                    let place = c_out + (u_out * phi.cos() + v_out * phi.sin()) * s.orbit_radius;
+                    new.push(Body {
+                        link: Some(joint),
+                        mass: s.planet.mass,
+                        com: place,
+                        inertia: member(&s.planet, &a_out),
+                        drive: Some(Drive {
+                            joint,
+                            axis: a_out,
+                            centre: place,
+                            spin: wp - wc,
+                            orbit: 0.0,
+                        }),
+                        source: Source::Actuator(joint),
+                    });
+                } else {
+                    let place = c + (u * phi.cos() + v * phi.sin()) * s.orbit_radius;
+                    new.push(spinning(
+                        housing,
+                        s.planet.mass,
+                        place,
+                        member(&s.planet, &a),
+                        wp,
+                        wc,
+                    ));
+                }
             }
             out = match s.fixed {
                 FixedMember::Sun => wr,
@@ -597,6 +626,41 @@ impl<const N: usize> Lagrange<N> {
             }
         }
         g
+    }
+
+    /// The force each joint transmits to the bodies outboard of it, base
+    /// frame, N: `F_i = Σ_{b on links ≥ i} m_b (a_b − g0)` (Newton for the
+    /// subtree), with each centre's acceleration `a_b = d/dt (J_v qd)`
+    /// differentiated numerically along `q + qd t + ½ qdd t²`. Also returns
+    /// each joint's axis, to split `F_i` along and across it.
+    pub fn reaction_forces(
+        &self,
+        q: &[f64; N],
+        qd: &[f64; N],
+        qdd: &[f64; N],
+    ) -> ([Vector3<f64>; N], [Vector3<f64>; N]) {
+        let h = 1e-4;
+        let velocities = |t: f64| -> Vec<Vector3<f64>> {
+            let qt: [f64; N] = core::array::from_fn(|i| q[i] + qd[i] * t + 0.5 * qdd[i] * t * t);
+            let vt = SVector::<f64, N>::from_fn(|i, _| qd[i] + qdd[i] * t);
+            self.body_states(&qt).iter().map(|s| s.jv * vt).collect()
+        };
+        let (m2, m1, p1, p2) = (
+            velocities(-2.0 * h),
+            velocities(-h),
+            velocities(h),
+            velocities(2.0 * h),
+        );
+        let mut f = [Vector3::zeros(); N];
+        for (b, body) in self.bodies.iter().enumerate() {
+            let Some(l) = body.link else { continue };
+            let a = (m2[b] - p2[b] + (p1[b] - m1[b]) * 8.0) / (12.0 * h);
+            for fi in f.iter_mut().take(l + 1) {
+                *fi += (a - self.gravity) * body.mass;
+            }
+        }
+        let (_, axes) = self.kinematics(q);
+        (f, axes.map(|a| a.0))
     }
 
     /// The terms of `tau = M qdd + C qd + g`.

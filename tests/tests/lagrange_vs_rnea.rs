@@ -8,6 +8,8 @@
 //! ~1e-13 relative), so 1e-8 leaves a wide margin yet catches any missing or
 //! wrong physical term (which shows at 1e-3 or above). Mass matrices:
 //! `‖M_crba − M_lagrange‖∞ ≤ 1e-10 · ‖M‖∞` (no differentiation involved).
+//! Joint reactions across the axes (the load-dependent friction's input):
+//! `≤ 1e-7 · max ‖F‖` against Newton's law for each subtree.
 
 // Joint-indexed loops over several arrays at once read as the equations do.
 #![allow(clippy::needless_range_loop)]
@@ -29,7 +31,6 @@ fn compare<const N: usize>(
     lag: &Lagrange<N>,
     rng: &mut Rng,
     states: usize,
-    per_link: bool,
 ) {
     let model = Model::new(spec).unwrap_or_else(|e| panic!("{name}: {e}"));
     let mut data = Data::new();
@@ -50,6 +51,21 @@ fn compare<const N: usize>(
             expect.as_slice()
         );
 
+        // The reaction force across each joint axis (what the
+        // load-dependent friction uses) against Newton for the subtree:
+        // `≤ 1e-7 · Σ m |a − g|` (4-point differences of velocities).
+        let (f_ref, axes) = lag.reaction_forces(&q, &qd, &qdd);
+        let f_scale = f_ref.iter().map(|f| f.norm()).fold(1e-9, f64::max);
+        for i in 0..N {
+            let across_ref = axes[i].cross(&f_ref[i]).norm();
+            let f = data.joint_force[i];
+            let across = (f.x * f.x + f.y * f.y).sqrt();
+            assert!(
+                (across - across_ref).abs() <= 1e-7 * f_scale,
+                "{name} state {s}: |k × F| at joint {i}: {across} vs {across_ref}"
+            );
+        }
+
         let m_ref = lag.mass_matrix(&q);
         let m = *crba(&model, &mut data, &q);
         let flat: Vec<f64> = m.iter().flatten().copied().collect();
@@ -68,11 +84,8 @@ fn compare<const N: usize>(
         let e_ref = lag.kinetic_energy(&q, &qd);
         let tol = M_TOL * e_ref.total.abs().max(1e-9) * 10.0;
         assert!((e.total - e_ref.total).abs() <= tol, "{name}: total energy");
-        assert!(
-            !per_link || (e.base - e_ref.base).abs() <= tol,
-            "{name}: base energy"
-        );
-        for i in (0..N).filter(|_| per_link) {
+        assert!((e.base - e_ref.base).abs() <= tol, "{name}: base energy");
+        for i in 0..N {
             assert!(
                 (e.links[i] - e_ref.links[i]).abs() <= tol,
                 "{name} state {s}: link {i} energy {} vs {}",
@@ -80,15 +93,8 @@ fn compare<const N: usize>(
                 e_ref.links[i]
             );
         }
-        // Potential energy: same definition (zero at the base origin); bodies
-        // on the base count as constants, which a member-by-member gearbox
-        // model may assign differently, so compare V(q) − V(0) there.
-        let zero = [0.0; N];
-        let (mut v, mut v_ref) = (potential_energy(&model, &mut data, &q), lag.potential(&q));
-        if !per_link {
-            v -= potential_energy(&model, &mut data, &zero);
-            v_ref -= lag.potential(&zero);
-        }
+        // Potential energy: same definition (zero at the base origin).
+        let (v, v_ref) = (potential_energy(&model, &mut data, &q), lag.potential(&q));
         assert!(
             (v - v_ref).abs() <= 1e-10 * (1.0 + v_ref.abs()),
             "{name}: potential {v} vs {v_ref}"
@@ -102,33 +108,12 @@ fn presets_agree_with_lagrange() {
     for planets in 3..=6 {
         let spec = presets::planar_2r_spec::<f64>(planets).unwrap();
         let lag = Lagrange::from_spec(&spec);
-        compare(
-            &format!("planar_2r({planets})"),
-            &spec,
-            &lag,
-            &mut rng,
-            40,
-            true,
-        );
+        compare(&format!("planar_2r({planets})"), &spec, &lag, &mut rng, 40);
     }
     let spec = presets::puma560_spec::<f64>();
-    compare(
-        "puma560",
-        &spec,
-        &Lagrange::from_spec(&spec),
-        &mut rng,
-        60,
-        true,
-    );
+    compare("puma560", &spec, &Lagrange::from_spec(&spec), &mut rng, 60);
     let spec = presets::gantry_spec::<f64>();
-    compare(
-        "gantry",
-        &spec,
-        &Lagrange::from_spec(&spec),
-        &mut rng,
-        40,
-        true,
-    );
+    compare("gantry", &spec, &Lagrange::from_spec(&spec), &mut rng, 40);
 }
 
 /// The planar arm's gearboxes modelled member by member (each planet on its
@@ -149,7 +134,6 @@ fn planar_gearboxes_member_by_member() {
             &lag,
             &mut rng,
             20,
-            true,
         );
     }
 }
@@ -228,7 +212,6 @@ fn random_models<const N: usize>(seed: u64, models: usize, states: usize, cov: &
             &lag,
             &mut rng,
             states,
-            true,
         );
     }
 }
@@ -282,7 +265,6 @@ fn random_gearboxes_member_by_member() {
             &lag,
             &mut rng,
             3,
-            false,
         );
     }
     for fixed in ["Carrier", "Ring", "Sun"] {
@@ -294,5 +276,74 @@ fn random_gearboxes_member_by_member() {
     assert!(
         seen.iter().any(|(n, _)| *n == 2),
         "no 2-stage gearbox tried"
+    );
+}
+
+/// Random *planar* robots (every joint revolute, all axes parallel, so RNEA
+/// takes its planar path), but with everything else three-dimensional:
+/// offsets along the axes, centres off the plane, full inertias, rotors with
+/// tilted axes on any carrier, gravity with a component along the axes.
+#[test]
+fn random_planar_models_agree_with_lagrange() {
+    use gearbot_core::model::{Geometry, JointKind};
+    fn planar<const N: usize>(rng: &mut Rng) -> gearbot_core::model::RobotSpec<f64, N> {
+        let pi = std::f64::consts::PI;
+        let mut spec = random_robot::<N>(
+            rng,
+            Options {
+                prismatic: 0.0,
+                gearbox: 0.0,
+                ..Options::default()
+            },
+        )
+        .spec;
+        for j in spec.joints.iter_mut() {
+            j.kind = JointKind::Revolute;
+            j.geometry = match rng.int(0, 2) {
+                0 => Geometry::Dh {
+                    a: rng.range(-0.5, 0.5),
+                    alpha: 0.0,
+                    d: rng.range(-0.3, 0.3),
+                    theta: rng.range(-pi, pi),
+                },
+                1 => Geometry::ModifiedDh {
+                    a: rng.range(-0.5, 0.5),
+                    alpha: 0.0,
+                    d: rng.range(-0.3, 0.3),
+                    theta: rng.range(-pi, pi),
+                },
+                _ => Geometry::Origin {
+                    xyz: rng.array(-0.4, 0.4),
+                    rpy: [0.0, 0.0, rng.range(-pi, pi)],
+                    axis: [0.0, 0.0, 1.0],
+                },
+            };
+        }
+        spec
+    }
+    let mut rng = Rng::new(15);
+    let mut planar_models = 0;
+    for k in 0..scaled(30) {
+        let spec = planar::<3>(&mut rng);
+        let Ok(model) = Model::new(&spec) else {
+            continue;
+        };
+        planar_models += usize::from(model.is_planar());
+        let lag = Lagrange::from_spec(&spec);
+        compare(&format!("planar3 #{k}"), &spec, &lag, &mut rng, 4);
+        let spec = planar::<2>(&mut rng);
+        if Model::new(&spec).is_ok() {
+            compare(
+                &format!("planar2 #{k}"),
+                &spec,
+                &Lagrange::from_spec(&spec),
+                &mut rng,
+                4,
+            );
+        }
+    }
+    assert!(
+        planar_models >= 20,
+        "only {planar_models} models took the planar path"
     );
 }
