@@ -300,23 +300,40 @@ pub(crate) fn steps_for(time: f32, period: f32) -> u32 {
     }
 }
 
-/// A consecutive-sample counter: trips when a condition has held `limit`
-/// steps in a row.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-struct Debounce {
-    count: u32,
+/// One consecutive-sample counter: `count + 1` while the condition holds
+/// (saturating), 0 when it does not. The condition has held `limit` steps in
+/// a row once the result is `≥ limit`.
+#[inline(always)]
+fn feed(count: u32, condition: bool) -> u32 {
+    if condition {
+        count.saturating_add(1)
+    } else {
+        0
+    }
 }
 
-impl Debounce {
-    /// Feeds one sample; true once the condition has held `limit` times.
-    fn feed(&mut self, condition: bool, limit: u32) -> bool {
-        if condition {
-            self.count = self.count.saturating_add(1);
-        } else {
-            self.count = 0;
-        }
-        self.count >= limit
-    }
+/// The per-joint consecutive-sample counters.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+struct JointCounters {
+    sensor: u32,
+    position: u32,
+    speed: u32,
+    saturation: u32,
+    following: u32,
+}
+
+/// One joint's limits, unpacked from the configuration once so that the
+/// check is a few compares: a disabled check has `false` in its flag (its
+/// bound is then unused).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct JointLimits {
+    min: f32,
+    max: f32,
+    speed: f32,
+    following: f32,
+    position_on: bool,
+    speed_on: bool,
+    following_on: bool,
 }
 
 /// What one control step measured and computed, as the supervisor sees it.
@@ -341,18 +358,23 @@ pub struct Observation<'a, const N: usize> {
 }
 
 /// Per-step fault detection with latching; see the module docs.
+///
+/// Cost: the limits and step counts are unpacked from the configuration when
+/// it is built; a step without a tripping condition is a branch-light pass of
+/// compares and counter updates per joint (the fault records are built only
+/// when something trips).
 #[derive(Clone, Debug)]
 pub struct Supervisor<const N: usize> {
     config: SupervisorConfig<N>,
+    limits: [JointLimits; N],
+    sensor_steps: u32,
+    limit_steps: u32,
+    deadline_steps: u32,
     saturation_steps: u32,
     following_steps: u32,
     setpoint_steps: u32,
-    sensor: [Debounce; N],
-    position: [Debounce; N],
-    speed: [Debounce; N],
-    saturation: [Debounce; N],
-    following: [Debounce; N],
-    deadline: Debounce,
+    counters: [JointCounters; N],
+    deadline: u32,
     latched: FaultSet,
     active: FaultSet,
     first: Option<Fault>,
@@ -369,8 +391,25 @@ impl<const N: usize> Supervisor<N> {
         if !(period.is_finite() && period > 0.0) {
             return Err(SupervisorConfigError::Time);
         }
-        let d = [Debounce::default(); N];
+        let limits = core::array::from_fn(|j| {
+            let range = config.position_limits.get(j).copied().flatten();
+            let speed = config.speed_limits.get(j).copied().flatten();
+            let following = config.following_error.get(j).copied().flatten();
+            JointLimits {
+                min: range.map_or(0.0, |r| r.min),
+                max: range.map_or(0.0, |r| r.max),
+                speed: speed.unwrap_or(0.0),
+                following: following.unwrap_or(0.0),
+                position_on: range.is_some(),
+                speed_on: speed.is_some(),
+                following_on: following.is_some(),
+            }
+        });
         Ok(Self {
+            limits,
+            sensor_steps: u32::from(config.sensor_failures),
+            limit_steps: u32::from(config.limit_samples),
+            deadline_steps: u32::from(config.deadline_overruns),
             saturation_steps: config
                 .saturation_time
                 .map_or(u32::MAX, |t| steps_for(t, period)),
@@ -379,12 +418,8 @@ impl<const N: usize> Supervisor<N> {
                 .setpoint_timeout
                 .map_or(u32::MAX, |t| steps_for(t, period)),
             config,
-            sensor: d,
-            position: d,
-            speed: d,
-            saturation: d,
-            following: d,
-            deadline: Debounce::default(),
+            counters: [JointCounters::default(); N],
+            deadline: 0,
             latched: FaultSet::EMPTY,
             active: FaultSet::EMPTY,
             first: None,
@@ -426,100 +461,147 @@ impl<const N: usize> Supervisor<N> {
     /// Runs every check on one step; returns the most severe newly tripped
     /// fault and its reaction (torque off beats controlled stop).
     pub fn check(&mut self, obs: &Observation<'_, N>) -> Option<(Fault, Reaction)> {
-        let mut active = FaultSet::EMPTY;
+        const SENSOR: u16 = FaultKind::Sensor.bit();
+        const NON_FINITE: u16 = FaultKind::NonFinite.bit();
+        const POSITION: u16 = FaultKind::PositionLimit.bit();
+        const SPEED: u16 = FaultKind::Overspeed.bit();
+        const SATURATION: u16 = FaultKind::TorqueSaturation.bit();
+        const FOLLOWING: u16 = FaultKind::FollowingError.bit();
+        const SETPOINT: u16 = FaultKind::SetpointTimeout.bit();
+        const DEADLINE: u16 = FaultKind::DeadlineOverrun.bit();
+        let bit = |on: bool, b: u16| if on { b } else { 0 };
+
+        // Pass 1: every condition and counter, and the active set. `&` and
+        // `|` instead of `&&`/`||`: no branches, and a NaN fails every
+        // `x <= limit` style test, so it counts as out of range.
+        let tracking = obs.q_ref.is_some();
+        let q_ref = obs.q_ref.unwrap_or(obs.q);
+        let mut active = 0u16;
+        let mut trips = false;
+        for ((((c, l), (err, q)), (qd, r)), sat) in self
+            .counters
+            .iter_mut()
+            .zip(self.limits.iter())
+            .zip(obs.sensor_error.iter().zip(obs.q.iter()))
+            .zip(obs.qd.iter().zip(q_ref.iter()))
+            .zip(obs.saturated.iter())
+        {
+            let (q, qd) = (*q, *qd);
+            // The conditions present, as a mask of fault bits.
+            let non_finite = !(q.is_finite() & qd.is_finite());
+            let position_out = l.position_on & !((q >= l.min) & (q <= l.max));
+            let speed_out = l.speed_on & !(qd.abs() <= l.speed);
+            let off = tracking & l.following_on & !((*r - q).abs() <= l.following);
+            let present = bit(err.is_some(), SENSOR)
+                | bit(non_finite, NON_FINITE)
+                | bit(position_out, POSITION)
+                | bit(speed_out, SPEED)
+                | bit(*sat & tracking, SATURATION)
+                | bit(off, FOLLOWING);
+            if present == 0 {
+                // The usual step: every counter restarts, nothing can trip
+                // (every step count is ≥ 1).
+                *c = JointCounters::default();
+                continue;
+            }
+            let has = |b: u16| present & b != 0;
+            c.sensor = feed(c.sensor, has(SENSOR));
+            c.position = feed(c.position, has(POSITION));
+            c.speed = feed(c.speed, has(SPEED));
+            c.saturation = feed(c.saturation, has(SATURATION));
+            c.following = feed(c.following, has(FOLLOWING));
+            let saturation_trip = c.saturation >= self.saturation_steps;
+            let following_trip = c.following >= self.following_steps;
+            trips |= (c.sensor >= self.sensor_steps)
+                | non_finite
+                | (c.position >= self.limit_steps)
+                | (c.speed >= self.limit_steps)
+                | saturation_trip
+                | following_trip;
+            active |= (present & (SENSOR | NON_FINITE | POSITION | SPEED))
+                | bit(saturation_trip, SATURATION)
+                | bit(following_trip, FOLLOWING);
+        }
+        let command_trip = tracking & !obs.command_finite;
+        let setpoint_trip = obs
+            .setpoint_age
+            .is_some_and(|age| age >= self.setpoint_steps);
+        let over = self
+            .config
+            .deadline_ticks
+            .is_some_and(|d| obs.elapsed_ticks > d);
+        self.deadline = feed(self.deadline, over);
+        let deadline_trip = self.deadline >= self.deadline_steps;
+        active |=
+            bit(command_trip, NON_FINITE) | bit(setpoint_trip, SETPOINT) | bit(over, DEADLINE);
+        self.active = FaultSet(active);
+        if !(trips | command_trip | setpoint_trip | deadline_trip) {
+            return None;
+        }
+        self.trip_all(obs, command_trip, setpoint_trip, deadline_trip)
+    }
+
+    /// Pass 2, only when something trips: latches every tripped fault in a
+    /// fixed order (joint by joint: sensor, non-finite, position, speed,
+    /// saturation, following error; then the command, set-point and deadline
+    /// checks), the first one kept as [`first_fault`](Self::first_fault).
+    #[inline(never)]
+    fn trip_all(
+        &mut self,
+        obs: &Observation<'_, N>,
+        command_trip: bool,
+        setpoint_trip: bool,
+        deadline_trip: bool,
+    ) -> Option<(Fault, Reaction)> {
         let mut worst: Option<(Fault, Reaction)> = None;
-        let mut trip = |s: &mut Self, fault: Fault, active: &mut FaultSet| {
-            active.insert(fault.kind);
-            let new = !s.latched.contains(fault.kind);
-            let reaction = s.config.reactions.of(fault.kind);
-            if new {
-                let _ = s.latch(fault);
-                let replace = match worst {
-                    None => true,
-                    Some((_, r)) => {
-                        r == Reaction::ControlledStop && reaction == Reaction::TorqueOff
-                    }
-                };
-                if replace {
-                    worst = Some((fault, reaction));
-                }
+        let mut trip = |s: &mut Self, fault: Fault| {
+            if s.latched.contains(fault.kind) {
+                return;
+            }
+            let reaction = s.latch(fault);
+            let replace = match worst {
+                None => true,
+                Some((_, r)) => r == Reaction::ControlledStop && reaction == Reaction::TorqueOff,
+            };
+            if replace {
+                worst = Some((fault, reaction));
             }
         };
-        let c = self.config;
-        let limit_samples = u32::from(c.limit_samples);
         for j in 0..N {
-            let joint = Some(j as u8);
+            let Some(c) = self.counters.get(j).copied() else {
+                continue;
+            };
             let fault = |kind| Fault {
                 kind,
-                joint,
+                joint: Some(j as u8),
                 sensor_error: None,
             };
-            let err = obs.sensor_error.get(j).copied().flatten();
             let q = obs.q.get(j).copied().unwrap_or(f32::NAN);
             let qd = obs.qd.get(j).copied().unwrap_or(f32::NAN);
-
-            if let Some(d) = self.sensor.get_mut(j) {
-                if d.feed(err.is_some(), u32::from(c.sensor_failures)) {
-                    trip(
-                        self,
-                        Fault {
-                            sensor_error: err,
-                            ..fault(FaultKind::Sensor)
-                        },
-                        &mut active,
-                    );
-                } else if err.is_some() {
-                    active.insert(FaultKind::Sensor);
-                }
+            if c.sensor >= self.sensor_steps {
+                let sensor_error = obs.sensor_error.get(j).copied().flatten();
+                trip(
+                    self,
+                    Fault {
+                        sensor_error,
+                        ..fault(FaultKind::Sensor)
+                    },
+                );
             }
             if !(q.is_finite() && qd.is_finite()) {
-                trip(self, fault(FaultKind::NonFinite), &mut active);
+                trip(self, fault(FaultKind::NonFinite));
             }
-            if let Some(Some(r)) = c.position_limits.get(j) {
-                let out = !(q >= r.min && q <= r.max);
-                if self
-                    .position
-                    .get_mut(j)
-                    .is_some_and(|d| d.feed(out, limit_samples))
-                {
-                    trip(self, fault(FaultKind::PositionLimit), &mut active);
-                } else if out {
-                    active.insert(FaultKind::PositionLimit);
-                }
+            if c.position >= self.limit_steps {
+                trip(self, fault(FaultKind::PositionLimit));
             }
-            if let Some(Some(v)) = c.speed_limits.get(j) {
-                let out = !(qd.abs() <= *v);
-                if self
-                    .speed
-                    .get_mut(j)
-                    .is_some_and(|d| d.feed(out, limit_samples))
-                {
-                    trip(self, fault(FaultKind::Overspeed), &mut active);
-                } else if out {
-                    active.insert(FaultKind::Overspeed);
-                }
+            if c.speed >= self.limit_steps {
+                trip(self, fault(FaultKind::Overspeed));
             }
-            let sat = obs.saturated.get(j).copied().unwrap_or(false) && obs.q_ref.is_some();
-            let steps = self.saturation_steps;
-            if self
-                .saturation
-                .get_mut(j)
-                .is_some_and(|d| d.feed(sat, steps))
-            {
-                trip(self, fault(FaultKind::TorqueSaturation), &mut active);
+            if c.saturation >= self.saturation_steps {
+                trip(self, fault(FaultKind::TorqueSaturation));
             }
-            let bound = c.following_error.get(j).copied().flatten();
-            let off = match (obs.q_ref, bound) {
-                (Some(r), Some(b)) => !((r.get(j).copied().unwrap_or(f32::NAN) - q).abs() <= b),
-                _ => false,
-            };
-            let steps = self.following_steps;
-            if self
-                .following
-                .get_mut(j)
-                .is_some_and(|d| d.feed(off, steps))
-            {
-                trip(self, fault(FaultKind::FollowingError), &mut active);
+            if c.following >= self.following_steps {
+                trip(self, fault(FaultKind::FollowingError));
             }
         }
         let global = |kind| Fault {
@@ -527,22 +609,15 @@ impl<const N: usize> Supervisor<N> {
             joint: None,
             sensor_error: None,
         };
-        if obs.q_ref.is_some() && !obs.command_finite {
-            trip(self, global(FaultKind::NonFinite), &mut active);
+        if command_trip {
+            trip(self, global(FaultKind::NonFinite));
         }
-        if obs
-            .setpoint_age
-            .is_some_and(|age| age >= self.setpoint_steps)
-        {
-            trip(self, global(FaultKind::SetpointTimeout), &mut active);
+        if setpoint_trip {
+            trip(self, global(FaultKind::SetpointTimeout));
         }
-        let over = c.deadline_ticks.is_some_and(|d| obs.elapsed_ticks > d);
-        if self.deadline.feed(over, u32::from(c.deadline_overruns)) {
-            trip(self, global(FaultKind::DeadlineOverrun), &mut active);
-        } else if over {
-            active.insert(FaultKind::DeadlineOverrun);
+        if deadline_trip {
+            trip(self, global(FaultKind::DeadlineOverrun));
         }
-        self.active = active;
         worst
     }
 
@@ -556,13 +631,8 @@ impl<const N: usize> Supervisor<N> {
         }
         self.latched = FaultSet::EMPTY;
         self.first = None;
-        let d = [Debounce::default(); N];
-        self.sensor = d;
-        self.position = d;
-        self.speed = d;
-        self.saturation = d;
-        self.following = d;
-        self.deadline = Debounce::default();
+        self.counters = [JointCounters::default(); N];
+        self.deadline = 0;
         Ok(())
     }
 }
