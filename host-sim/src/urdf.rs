@@ -294,12 +294,14 @@ fn apply_side(file: &mut RobotFile, s: SideFile, path: &Path, text: &str) -> Res
 fn rpy_of(r: &Mat3<f64>) -> [f64; 3] {
     let m = &r.m;
     let pitch = (-m[2][0]).clamp(-1.0, 1.0).asin();
-    if m[2][0].abs() < 1.0 - 1e-12 {
+    let rpy = if m[2][0].abs() < 1.0 - 1e-12 {
         [m[2][1].atan2(m[2][2]), pitch, m[1][0].atan2(m[0][0])]
     } else {
         // Gimbal lock: put all the rotation about z into yaw.
         [0.0, pitch, (-m[0][1]).atan2(m[1][1])]
-    }
+    };
+    // No negative zeros in the written file.
+    rpy.map(|a| a + 0.0)
 }
 
 fn child<'a, 'i>(n: &roxmltree::Node<'a, 'i>, tag: &str) -> Option<roxmltree::Node<'a, 'i>> {

@@ -24,46 +24,8 @@ fn presets_round_trip() {
     }
 }
 
-/// A small hand-written robot file used as the base of the bad-file cases.
-const GOOD: &str = r#"name = "two links"
-gravity = [0.0, 0.0, -9.81]
-
-[[joints]]
-name = "shoulder"
-kind = "revolute"
-geometry.dh = { a = 0.3, alpha = 0.0 }
-limits = { position = [-2.0, 2.0], velocity = 5.0, torque = 50.0 }
-friction = { viscous = 0.1, coulomb = 0.5 }
-link = { mass = 2.0, com = [-0.15, 0.0, 0.0], inertia = [0.001, 0.02, 0.02] }
-
-[joints.actuator]
-gear_ratio = 50.0
-efficiency = 0.9
-
-[[joints.actuator.rotors]]
-carrier = "inboard"
-ratio = 50.0
-axis = [0.0, 0.0, 1.0]
-axial_inertia = 1e-5
-
-[[joints]]
-name = "elbow"
-kind = "revolute"
-geometry.origin = { xyz = [0.3, 0.0, 0.0], rpy = [0.0, 0.0, 0.0], axis = [0.0, 0.0, 1.0] }
-link = { mass = 1.0, com = [0.1, 0.0, 0.0], inertia = [0.0005, 0.01, 0.01] }
-
-[joints.actuator.gearbox]
-inboard_position = [0.3, 0.0, 0.0]
-
-[[joints.actuator.gearbox.stages]]
-sun_teeth = 12
-planet_teeth = 24
-planets = 3
-fixed = "ring"
-orbit_radius = 0.018
-sun = { mass = 0.01, axial_inertia = 1e-6, transverse_inertia = 1e-6 }
-planet = { mass = 0.02, axial_inertia = 4e-6, transverse_inertia = 3e-6 }
-"#;
+/// The shipped hand-written robot file, the base of the bad-file cases.
+const GOOD: &str = include_str!("../robots/two_link.toml");
 
 fn line_of(text: &str, needle: &str) -> usize {
     text.lines()

@@ -359,3 +359,15 @@ fn gantry_tracks() {
         assert_eq!(j.saturation_steps, 0, "{}", s.text());
     }
 }
+
+/// A robot from a file next to the scenario (`file = "../robots/…"`), both
+/// actuator forms (explicit rotor, planetary stage by teeth).
+#[test]
+fn robot_file_scenario_tracks() {
+    let out = run("two_link_move");
+    let s = &out.summary;
+    assert!(s.first_fault.is_none(), "{}", s.text());
+    for j in &s.joints {
+        assert!(j.peak_error < 2e-3, "{}", s.text());
+    }
+}
