@@ -109,3 +109,67 @@ fn quadrature_counter_wraps_and_unwraps() {
         "{last}"
     );
 }
+
+/// The firmware's motor driver and the plant's drive model agree: the duty
+/// and direction the driver sets on the simulated PWM and pins make the
+/// plant produce the joint torque the driver reports as applied, to within
+/// one duty count, driving and back-driven, with and without saturation.
+#[test]
+fn motor_driver_and_plant_drive_agree() {
+    use gearbot_fw::drivers::{MotorConfig, MotorDriver};
+    use gearbot_fw::hal::JointActuator;
+    use host_sim::hw::{SimPin, SimPwm};
+    use host_sim::plant::{Drive, MotorParams};
+    let max = 4200u16;
+    let (pwm, duty) = SimPwm::new(max);
+    let (dir, forward) = SimPin::new();
+    let (en, enable) = SimPin::new();
+    let cfg = MotorConfig {
+        gear_ratio: -2.0,
+        efficiency: 0.9,
+        torque_constant: 3.0,
+        back_emf_constant: 3.0,
+        resistance: 0.1,
+        supply_voltage: 48.0,
+        current_limit: 120.0,
+    };
+    let mut drv = MotorDriver::new(pwm, dir, en, cfg).unwrap();
+    let plant = Drive {
+        motor: MotorParams {
+            torque_constant: 3.0,
+            back_emf_constant: 3.0,
+            resistance: 0.1,
+            inductance: 0.0,
+            current_limit: 120.0,
+        },
+        gear_ratio: -2.0,
+        efficiency: 0.9,
+        current: 0.0,
+    };
+    for (tau, qd) in [
+        (100.0f32, 0.0f32),
+        (-250.0, 1.5),
+        (300.0, -2.0),
+        (50.0, 3.0),
+        (900.0, 0.5),
+    ] {
+        let applied = drv.set_torque(tau, qd).unwrap();
+        assert!(enable.get());
+        let sign = if forward.get() { 1.0 } else { -1.0 };
+        let v = sign * f64::from(duty.get()) / f64::from(max) * 48.0;
+        let i = plant.static_current(v, f64::from(qd));
+        let produced = plant.joint_torque(i, f64::from(qd));
+        // One duty count is 48/4200 V: 0.114 A, 0.69 N·m of joint torque.
+        let lsb = 48.0 / f64::from(max) / 0.1 * 3.0 * 2.0 / 0.9;
+        assert!(
+            (produced - f64::from(applied.torque)).abs() <= lsb,
+            "tau {tau} qd {qd}: plant {produced} vs driver {}",
+            applied.torque
+        );
+        if tau == 900.0 {
+            assert!(applied.saturation.current, "900 N·m needs 167 A > 120 A");
+        }
+    }
+    drv.disable().unwrap();
+    assert!(!enable.get() && duty.get() == 0);
+}
