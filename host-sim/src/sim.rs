@@ -642,10 +642,13 @@ fn run_n<const N: usize>(
         let mut sat_row = [0.0; N];
         let mut applied_tau = [0.0; N];
         for j in 0..N {
-            let i = if enabled[j] {
-                drive[j].static_current(applied_duty[j] * supply_now, plant.qd[j])
-            } else {
+            let i = if !enabled[j] {
                 0.0
+            } else if drive[j].motor.inductance > 0.0 {
+                // The winding current is state: what flows at the tick.
+                drive[j].current
+            } else {
+                drive[j].static_current(applied_duty[j] * supply_now, plant.qd[j])
             };
             applied_tau[j] = drive[j].joint_torque(i, plant.qd[j]);
             if running {
