@@ -663,6 +663,45 @@ impl<const N: usize> Lagrange<N> {
         (f, axes.map(|a| a.0))
     }
 
+    /// The moment each joint transmits to the bodies outboard of it, about
+    /// the base-frame point `about[i]`, base frame, N·m: Euler for the
+    /// subtree, `n_i = Σ_b (p_b − P_i) × m_b (a_b − g0) + d/dt (I_b w_b)`,
+    /// with every body's absolute angular velocity (rotor spins included)
+    /// and the derivatives taken numerically along `q + qd t + ½ qdd t²`.
+    pub fn reaction_moments(
+        &self,
+        q: &[f64; N],
+        qd: &[f64; N],
+        qdd: &[f64; N],
+        about: &[Vector3<f64>; N],
+    ) -> [Vector3<f64>; N] {
+        let h = 1e-4;
+        // (centre, linear momentum / m, angular momentum about the centre).
+        let sample = |t: f64| -> Vec<(Vector3<f64>, Vector3<f64>, Vector3<f64>)> {
+            let qt: [f64; N] = core::array::from_fn(|i| q[i] + qd[i] * t + 0.5 * qdd[i] * t * t);
+            let vt = SVector::<f64, N>::from_fn(|i, _| qd[i] + qdd[i] * t);
+            self.body_states(&qt)
+                .iter()
+                .map(|s| (s.com, s.jv * vt, s.inertia * (s.jw * vt)))
+                .collect()
+        };
+        let (m2, m1, p1, p2) = (sample(-2.0 * h), sample(-h), sample(h), sample(2.0 * h));
+        let states = self.body_states(q);
+        let mut n = [Vector3::zeros(); N];
+        for (b, body) in self.bodies.iter().enumerate() {
+            let Some(l) = body.link else { continue };
+            let d = |k: fn(&(Vector3<f64>, Vector3<f64>, Vector3<f64>)) -> Vector3<f64>| {
+                (k(&m2[b]) - k(&p2[b]) + (k(&p1[b]) - k(&m1[b])) * 8.0) / (12.0 * h)
+            };
+            let a = d(|x| x.1);
+            let dl = d(|x| x.2);
+            for (i, ni) in n.iter_mut().enumerate().take(l + 1) {
+                *ni += (states[b].com - about[i]).cross(&((a - self.gravity) * body.mass)) + dl;
+            }
+        }
+        n
+    }
+
     /// The terms of `tau = M qdd + C qd + g`.
     pub fn terms(&self, q: &[f64; N], qd: &[f64; N], qdd: &[f64; N]) -> Terms<N> {
         Terms {

@@ -8,13 +8,13 @@
 //! ~1e-13 relative), so 1e-8 leaves a wide margin yet catches any missing or
 //! wrong physical term (which shows at 1e-3 or above). Mass matrices:
 //! `‖M_crba − M_lagrange‖∞ ≤ 1e-10 · ‖M‖∞` (no differentiation involved).
-//! Joint reactions across the axes (the load-dependent friction's input):
-//! `≤ 1e-7 · max ‖F‖` against Newton's law for each subtree.
+//! Joint reaction forces and moments: `≤ 1e-7` of their largest norm,
+//! against Newton–Euler for each subtree.
 
 // Joint-indexed loops over several arrays at once read as the equations do.
 #![allow(clippy::needless_range_loop)]
 
-use gearbot_core::algorithm::{crba, kinetic_energy, potential_energy, rnea};
+use gearbot_core::algorithm::{crba, kinetic_energy, link_pose, potential_energy, rnea};
 use gearbot_core::model::RobotSpec;
 use gearbot_core::{presets, Data, Model};
 use gearbot_tests::lagrange::Lagrange;
@@ -51,18 +51,43 @@ fn compare<const N: usize>(
             expect.as_slice()
         );
 
-        // The reaction force across each joint axis (what the
-        // load-dependent friction uses) against Newton for the subtree:
-        // `≤ 1e-7 · Σ m |a − g|` (4-point differences of velocities).
-        let (f_ref, axes) = lag.reaction_forces(&q, &qd, &qdd);
+        // The joint reactions (force, and moment about the joint-frame
+        // origin; the load-dependent friction's input) against Newton–Euler
+        // for each subtree: `≤ 1e-7 · max ‖F‖` and `≤ 1e-7 · max ‖n‖ + …`
+        // (4-point differences of momenta). The planar RNEA path fills only
+        // the in-plane force and the axial moment, so only those are compared
+        // there.
+        let frames: Vec<_> = (0..N)
+            .map(|i| {
+                link_pose(&model, &mut Data::new(), &q, i).compose(&model.joint_x_link(i).inverse())
+            })
+            .collect();
+        let about: [nalgebra::Vector3<f64>; N] =
+            core::array::from_fn(|i| nalgebra::Vector3::from(frames[i].pos.to_array()));
+        let (f_ref, _) = lag.reaction_forces(&q, &qd, &qdd);
+        let n_ref = lag.reaction_moments(&q, &qd, &qdd, &about);
         let f_scale = f_ref.iter().map(|f| f.norm()).fold(1e-9, f64::max);
+        let n_scale = n_ref.iter().map(|n| n.norm()).fold(1e-9, f64::max) + f_scale;
+        let planar = model.is_planar();
         for i in 0..N {
-            let across_ref = axes[i].cross(&f_ref[i]).norm();
-            let f = data.joint_force[i];
-            let across = (f.x * f.x + f.y * f.y).sqrt();
+            let r = &frames[i].rot;
+            // Into joint frame i.
+            let to_joint = |v: &nalgebra::Vector3<f64>| {
+                r.tr_mul_vec(gearbot_core::spatial::Vec3::new(v.x, v.y, v.z))
+            };
+            let (fr, nr) = (to_joint(&f_ref[i]), to_joint(&n_ref[i]));
+            let (f, n) = (data.joint_force[i], data.joint_moment[i]);
+            let (df, dn) = if planar {
+                (
+                    (f.x - fr.x).abs().max((f.y - fr.y).abs()),
+                    (n.z - nr.z).abs(),
+                )
+            } else {
+                ((f - fr).max_abs(), (n - nr).max_abs())
+            };
             assert!(
-                (across - across_ref).abs() <= 1e-7 * f_scale,
-                "{name} state {s}: |k × F| at joint {i}: {across} vs {across_ref}"
+                df <= 1e-7 * f_scale && dn <= 1e-7 * n_scale,
+                "{name} state {s}: reaction at joint {i}: F {f:?} vs {fr:?}, n {n:?} vs {nr:?}"
             );
         }
 
