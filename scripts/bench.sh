@@ -41,10 +41,13 @@ echo "==> criterion (host), between two Pinocchio runs"
 cargo bench -q -p gearbot-bench --bench dynamics -- --noplot 2>&1 | tee "$out/criterion.txt" | grep -E "time:" | head -n 200 || true
 "$harness" 2>/dev/null > "$out/pinocchio-2.txt"
 
-if [ "$host_only" = 0 ] && [ -x scripts/target.sh ]; then
-    echo "==> Cortex-M4F instruction counts (QEMU -icount)"
-    scripts/target.sh icount > "$out/icount.txt"
+if [ "$host_only" = 0 ]; then
+    echo "==> Cortex-M4F instruction counts, sizes, stack (QEMU -icount)"
+    scripts/target.sh qemu
 fi
+cp ci/expected/qemu-icount.txt "$out/icount.txt"
+cat ci/expected/qemu-demo.size > "$out/size-libm.txt"
+cat ci/expected/qemu-demo-micromath.size > "$out/size-micromath.txt"
 
 python3 bench/report.py "$out" > BENCHMARKS.md.new
 mv BENCHMARKS.md.new BENCHMARKS.md

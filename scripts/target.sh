@@ -21,9 +21,6 @@
 # otherwise Debian's rustc-web 1.96 with its rust-src and `-Zbuild-std=core`
 # (RUSTC_BOOTSTRAP=1), in a target directory of its own. Force one with
 # GEARBOT_TARGET_ROUTE=rustup|debian.
-#
-# GEARBOT_CHECK=warn turns `check` failures into warnings (a transitional
-# escape hatch; the default is to fail).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
@@ -69,8 +66,8 @@ apt_install() {
     fi
     say "apt-get install $*"
     export DEBIAN_FRONTEND=noninteractive
-    apt-get update -qq
-    apt-get install -y -qq --no-install-recommends "$@" >/dev/null
+    apt-get update -qq || die "apt-get update failed"
+    apt-get install -y -qq --no-install-recommends "$@" >/dev/null || die "apt-get install $* failed"
 }
 
 cmd_install() {
@@ -284,13 +281,24 @@ cmd_check() {
             fail=1
         fi
     done
-    if [ $fail != 0 ]; then
-        if [ "${GEARBOT_CHECK:-fail}" = warn ]; then
-            echo "target.sh: WARNING: check failed (GEARBOT_CHECK=warn: not fatal)" >&2
-        else
-            die "check (see above)"
-        fi
+    # Self-tests: each check must catch a known offender, or it proves nothing.
+    echo "    self-test: a known panic must fail the panic-never link"
+    local selftest
+    selftest=$(tcargo "$root/firmware" build --release -q --locked --bin nopanic-check \
+        --features panic-never,nopanic-selftest 2>&1) || true
+    if ! printf '%s\n' "$selftest" | grep -q 'error(panic-never)'; then
+        echo "    FAIL: nopanic-check with a deliberate panic did not fail on panic-never: the check is vacuous" >&2
+        printf '%s\n' "$selftest" | tail -5 >&2
+        fail=1
     fi
+    echo "    self-test: the call-graph walk must find f64 soft-float in model building"
+    local rc=0
+    scripts/target-callgraph.sh "$out/qemu-demo-libm.elf" 'presets4puma7puma560' "$SOFT_DOUBLE" x >/dev/null || rc=$?
+    if [ $rc != 1 ]; then
+        echo "    FAIL: the walk from presets::puma560 (built in f64) did not find __aeabi_d* (status $rc): the call-graph check is broken" >&2
+        fail=1
+    fi
+    [ $fail = 0 ] || die "check (see above)"
 }
 
 cmd_board() {

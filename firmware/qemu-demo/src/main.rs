@@ -28,9 +28,9 @@ use gearbot_core::spatial::Vec3;
 use gearbot_core::{presets, Data, Model};
 use gearbot_fw::drivers::MotorConfig;
 use gearbot_fw::hal::Counter;
+use gearbot_fw::ik::{self, Elbow};
 use gearbot_fw::supervisor::{FaultSet, Observation, Supervisor, SupervisorConfig};
 use gearbot_fw::telemetry::{Overflow, Sample, Telemetry};
-use gearbot_fw::ik::{self, Elbow};
 use gearbot_fw::trajectory::{JointMove, Profile};
 use gearbot_fw::{Controller, ControllerConfig, JointActuator, JointSensor, SafetyState};
 use qemu_demo::plant::Plant;
@@ -660,13 +660,41 @@ fn measurements(r2: &Run, r6: &Run) {
     // Static RAM a board needs per preset: the controller (model, workspace,
     // queue, supervisor, telemetry of 32 samples) and the drivers.
     use core::mem::size_of;
-    hprintln!("@ram {} planar_2r controller_bytes {}", TRIG, size_of::<Controller<2>>());
-    hprintln!("@ram {} puma560 controller_bytes {}", TRIG, size_of::<Controller<6>>());
-    hprintln!("@ram {} planar_2r model_bytes {}", TRIG, size_of::<Model<f32, 2>>());
-    hprintln!("@ram {} puma560 model_bytes {}", TRIG, size_of::<Model<f32, 6>>());
-    hprintln!("@ram {} puma560 data_bytes {}", TRIG, size_of::<Data<f32, 6>>());
-    hprintln!("@ram {} any as5047p_joint_sensor_bytes {}", TRIG, size_of::<rig::AbsSensor<'_>>());
-    hprintln!("@ram {} any motor_driver_bytes {}", TRIG, size_of::<rig::Motor<'_>>());
+    hprintln!(
+        "@ram {} planar_2r controller_bytes {}",
+        TRIG,
+        size_of::<Controller<2>>()
+    );
+    hprintln!(
+        "@ram {} puma560 controller_bytes {}",
+        TRIG,
+        size_of::<Controller<6>>()
+    );
+    hprintln!(
+        "@ram {} planar_2r model_bytes {}",
+        TRIG,
+        size_of::<Model<f32, 2>>()
+    );
+    hprintln!(
+        "@ram {} puma560 model_bytes {}",
+        TRIG,
+        size_of::<Model<f32, 6>>()
+    );
+    hprintln!(
+        "@ram {} puma560 data_bytes {}",
+        TRIG,
+        size_of::<Data<f32, 6>>()
+    );
+    hprintln!(
+        "@ram {} any as5047p_joint_sensor_bytes {}",
+        TRIG,
+        size_of::<rig::AbsSensor<'_>>()
+    );
+    hprintln!(
+        "@ram {} any motor_driver_bytes {}",
+        TRIG,
+        size_of::<rig::Motor<'_>>()
+    );
     hprintln!("@stack {} planar_2r control_step {}", TRIG, r2.step_stack);
     hprintln!("@stack {} puma560 control_step {}", TRIG, r6.step_stack);
 }

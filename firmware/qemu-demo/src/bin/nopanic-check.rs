@@ -39,6 +39,13 @@ fn main() -> ! {
     // volatile read hides the pointer's value from the optimiser.
     let x = unsafe { &mut *read_volatile(addr_of!(INPUTS)) };
     let (s2, s6) = (x.s2, x.s6);
+    // The check's self-test: with this feature the image has one reachable
+    // panic (an index from outside), and the link must fail.
+    #[cfg(feature = "nopanic-selftest")]
+    {
+        let i = x.elapsed as usize;
+        core::hint::black_box([1u8, 2, 3, 4][i]);
+    }
     loop {
         core::hint::black_box(cp::gb_cp_step_2r(
             &mut x.ctl2,
