@@ -1,6 +1,6 @@
 //! Composite-rigid-body mass matrix with rotor off-diagonal terms.
 
-use super::place_joints;
+use super::place_joints_factored;
 use crate::model::JointKind;
 use crate::spatial::Vec3;
 use crate::{Data, Model, Real};
@@ -36,15 +36,11 @@ pub fn crba<'d, T: Real, const N: usize>(
     data: &'d mut Data<T, N>,
     q: &[T; N],
 ) -> &'d [[T; N]; N] {
-    place_joints(model, data, q);
+    place_joints_factored(model, data, q);
     for i in (0..N).rev() {
         let mut c = model.bodies[i].inertia;
         if i + 1 < N {
-            let child = data.composite[i + 1];
-            c += child.transformed(&crate::spatial::Transform {
-                rot: data.rot[i + 1],
-                pos: data.pos[i + 1],
-            });
+            c += data.composite[i + 1].in_parent_frame(&data.joint_rot[i + 1], data.pos[i + 1]);
         }
         data.composite[i] = c;
     }
@@ -57,9 +53,9 @@ pub fn crba<'d, T: Real, const N: usize>(
         };
         data.mass_matrix[j][j] = motion_component(model.bodies[j].kind, f, n);
         for l in (0..j).rev() {
-            let r = &data.rot[l + 1];
-            f = r.mul_vec(f);
-            n = r.mul_vec(n) + data.pos[l + 1].cross(f);
+            let r = &data.joint_rot[l + 1];
+            f = r.mul(f);
+            n = r.mul(n) + data.pos[l + 1].cross(f);
             let m = motion_component(model.bodies[l].kind, f, n);
             data.mass_matrix[l][j] = m;
             data.mass_matrix[j][l] = m;
@@ -79,7 +75,7 @@ pub fn crba<'d, T: Real, const N: usize>(
                     data.mass_matrix[j][l] += v;
                     data.mass_matrix[l][j] += v;
                 }
-                a = data.rot[l].mul_vec(a);
+                a = data.joint_rot[l].mul(a);
             }
         }
     }

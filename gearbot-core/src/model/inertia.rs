@@ -1,6 +1,6 @@
 use super::error::{ModelError, Part};
 use super::spec::MassProperties;
-use crate::spatial::{Sym3, Transform, Vec3};
+use crate::spatial::{JointRotation, Sym3, Transform, Vec3};
 use crate::Real;
 use core::ops::{Add, AddAssign};
 
@@ -79,9 +79,22 @@ impl<T: Real> RigidInertia<T> {
 
     /// The same body seen from frame a, given `a_x_b` (self in frame b).
     pub fn transformed(&self, a_x_b: &Transform<T>) -> Self {
-        let (r, p, m) = (&a_x_b.rot, a_x_b.pos, self.mass);
-        let hr = r.mul_vec(self.h);
-        let i_rot = r.congruence(&self.i_o);
+        let r = &a_x_b.rot;
+        self.shifted(r.mul_vec(self.h), r.congruence(&self.i_o), a_x_b.pos)
+    }
+
+    /// The same body seen from a joint's parent frame: rotation `r`, origin
+    /// `pos` of the joint frame in the parent (the composite-body step).
+    #[inline]
+    pub(crate) fn in_parent_frame(&self, r: &JointRotation<T>, pos: Vec3<T>) -> Self {
+        self.shifted(r.mul(self.h), r.congruence(&self.i_o), pos)
+    }
+
+    /// Given the first moment `hr` and inertia `i_rot` already rotated into
+    /// frame a, moves the reference point to a's origin (`p` = b's origin in a).
+    #[inline]
+    fn shifted(&self, hr: Vec3<T>, i_rot: Sym3<T>, p: Vec3<T>) -> Self {
+        let m = self.mass;
         let shift = Sym3::scalar(T::TWO * p.dot(hr) + m * p.dot(p))
             - Sym3::sym_outer(p, hr)
             - Sym3::outer(p).scale(m);

@@ -1,4 +1,4 @@
-use super::{Mat3, Vec3};
+use super::{Mat3, Sym3, Vec3};
 use crate::Real;
 
 /// The constant part of a joint frame's rotation in its parent,
@@ -76,6 +76,43 @@ impl<T: Real> PreRotation<T> {
         }
     }
 
+    /// `P S Pᵀ` for a symmetric `S`: a permutation with sign changes for the
+    /// quarter turns, one plane rotation for `Rx(α)`.
+    #[inline]
+    pub fn congruence(&self, m: &Sym3<T>) -> Sym3<T> {
+        match *self {
+            PreRotation::Identity => *m,
+            PreRotation::XQuarter => Sym3 {
+                xx: m.xx,
+                yy: m.zz,
+                zz: m.yy,
+                xy: -m.xz,
+                xz: m.xy,
+                yz: -m.yz,
+            },
+            PreRotation::XMinusQuarter => Sym3 {
+                xx: m.xx,
+                yy: m.zz,
+                zz: m.yy,
+                xy: m.xz,
+                xz: -m.xy,
+                yz: -m.yz,
+            },
+            PreRotation::X { c, s } => {
+                let (cc, ss, cs) = (c * c, s * s, c * s);
+                Sym3 {
+                    xx: m.xx,
+                    yy: cc * m.yy - T::TWO * cs * m.yz + ss * m.zz,
+                    zz: ss * m.yy + T::TWO * cs * m.yz + cc * m.zz,
+                    xy: c * m.xy - s * m.xz,
+                    xz: s * m.xy + c * m.xz,
+                    yz: cs * (m.yy - m.zz) + (cc - ss) * m.yz,
+                }
+            }
+            PreRotation::General(ref r) => r.congruence(m),
+        }
+    }
+
     /// As a matrix.
     pub fn to_mat3(&self) -> Mat3<T> {
         let (o, z) = (T::ONE, T::ZERO);
@@ -111,6 +148,23 @@ impl<T: Real> JointRotation<T> {
             self.c * u.y - self.s * u.x,
             u.z,
         )
+    }
+
+    /// `R S Rᵀ` for a symmetric `S` (an inertia expressed in the joint frame,
+    /// re-expressed in the parent frame): `P (Rz S Rzᵀ) Pᵀ`.
+    #[inline]
+    pub fn congruence(&self, m: &Sym3<T>) -> Sym3<T> {
+        let (c, s) = (self.c, self.s);
+        let (cc, ss, cs) = (c * c, s * s, c * s);
+        let z = Sym3 {
+            xx: cc * m.xx - T::TWO * cs * m.xy + ss * m.yy,
+            yy: ss * m.xx + T::TWO * cs * m.xy + cc * m.yy,
+            zz: m.zz,
+            xy: cs * (m.xx - m.yy) + (cc - ss) * m.xy,
+            xz: c * m.xz - s * m.yz,
+            yz: s * m.xz + c * m.yz,
+        };
+        self.pre.congruence(&z)
     }
 
     /// `R v = P Rz(φ) v`: joint coordinates to parent coordinates.
