@@ -131,7 +131,50 @@ w()
 w("Linear cost shows as a roughly constant time per joint.")
 icount = out / "icount.txt"
 if icount.exists():
+    rows = {}
+    for line in icount.read_text().splitlines():
+        f = line.split()
+        if len(f) == 5 and not line.startswith("#"):
+            rows[(f[0], f[1], f[2], f[3])] = int(f[4])
     w()
-    w("## Cortex-M4F (QEMU mps2-an386, `scripts/target.sh icount`)")
+    w("## Cortex-M4F (QEMU mps2-an386)")
     w()
-    w(icount.read_text().rstrip())
+    w("Produced by `scripts/target.sh qemu` (the firmware image in")
+    w("`firmware/qemu-demo`, release build, `-icount shift=0`: SysTick ticks × 40,")
+    w("median over repeated calls, the empty measurement window subtracted), once with")
+    w("gearbot's own f32 sin/cos and once with the `micromath` feature.")
+    w()
+    w("| preset | algorithm | instructions (own f32 trig) | instructions (micromath) | target |")
+    w("|---|---|---:|---:|---|")
+    targets = {("puma560", "inverse_dynamics"): 3000, ("puma560", "control_step_mean"): 4000,
+               ("planar_2r", "control_step_mean"): 800}
+    for preset in ("planar_2r", "puma560"):
+        for alg in ("rnea", "inverse_dynamics", "crba", "forward_dynamics", "control_step_mean", "control_step_max"):
+            a = rows.get(("icount", "libm", preset, alg))
+            b = rows.get(("icount", "micromath", preset, alg))
+            if a is None:
+                continue
+            t = targets.get((preset, alg))
+            verdict = "" if t is None else f"≤ {t:,}: {'met' if a <= t else 'not met'}"
+            w(f"| {preset} | {alg} | {a:,} | {b if b is None else f'{b:,}'} | {verdict} |")
+    parts = sorted(k for k in rows if k[0] == "icount" and k[1] == "libm" and k[2] == "part")
+    if parts:
+        w()
+        w("Parts of a control step (own f32 trig):")
+        w()
+        w("| part | instructions |")
+        w("|---|---:|")
+        for k in parts:
+            w(f"| {k[3]} | {rows[k]:,} |")
+    w()
+    w("| memory | own f32 trig | micromath |")
+    w("|---|---:|---:|")
+    for kind in ("stack", "ram", "flash"):
+        for k in sorted(k for k in rows if k[0] == kind and k[1] == "libm"):
+            other = rows.get((kind, "micromath", k[2], k[3]))
+            w(f"| {kind} {k[2]} {k[3]} (bytes) | {rows[k]:,} | {other if other is None else f'{other:,}'} |")
+    for name in ("size-libm.txt", "size-micromath.txt"):
+        f = out / name
+        if f.exists():
+            vals = dict(l.split() for l in f.read_text().splitlines() if len(l.split()) == 2)
+            w(f"| whole image {name[5:-4]}: text / data / bss (bytes) | {vals.get('text', '?')} / {vals.get('data', '?')} / {vals.get('bss', '?')} | |")
