@@ -9,7 +9,7 @@ use crate::supervisor::{
     SupervisorConfigError,
 };
 use crate::telemetry::{Overflow, Sample, Telemetry};
-use crate::trajectory::{JointMove, PushError, Reference, SegmentQueue};
+use crate::trajectory::{all_finite, JointMove, PushError, Reference, SegmentQueue};
 use gearbot_core::algorithm::{gravity_torques, inverse_dynamics};
 use gearbot_core::model::JointKind;
 use gearbot_core::{CoulombModel, Data, Model};
@@ -437,7 +437,7 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
                 }
             }
         }
-        let command_finite = self.reference.is_finite() && tau.iter().all(|t| t.is_finite());
+        let command_finite = self.reference.is_finite() & all_finite(&tau);
 
         // 4. Supervise.
         let mut saturated = [false; N];

@@ -4,5 +4,5 @@
 mod poly;
 mod queue;
 
-pub use poly::{Blend, JointMove, Profile, Reference};
+pub use poly::{all_finite, Blend, JointMove, Profile, Reference};
 pub use queue::{PushError, SegmentQueue};

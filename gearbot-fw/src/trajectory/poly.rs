@@ -83,14 +83,32 @@ impl<const N: usize> Reference<N> {
         }
     }
 
-    /// Every number is finite.
+    /// Every number is finite. Branch-free: 3N multiply-adds (see
+    /// [`all_finite`]).
     pub fn is_finite(&self) -> bool {
-        self.q
-            .iter()
-            .chain(self.qd.iter())
-            .chain(self.qdd.iter())
-            .all(|x| x.is_finite())
+        all_finite(&self.q) & all_finite(&self.qd) & all_finite(&self.qdd)
     }
+}
+
+/// Every element of `xs` is finite, without a branch per element:
+/// `x · 0` is `±0` for a finite `x` and NaN for ±∞ or NaN, so the sum of
+/// those is `±0` exactly when every element is finite (one multiply-add
+/// each on the FPU).
+///
+/// ```
+/// use gearbot_fw::trajectory::all_finite;
+/// assert!(all_finite(&[0.0, -0.0, -1.0e38, f32::MAX, f32::MIN, f32::MIN_POSITIVE]));
+/// assert!(!all_finite(&[1.0, f32::INFINITY]));
+/// assert!(!all_finite(&[f32::NEG_INFINITY, 1.0]));
+/// assert!(!all_finite(&[f32::NAN]));
+/// ```
+#[inline]
+pub fn all_finite(xs: &[f32]) -> bool {
+    let mut acc = 0.0f32;
+    for &x in xs {
+        acc += x * 0.0;
+    }
+    acc == 0.0
 }
 
 /// A point-to-point joint move to `target` in `duration`, starting wherever
