@@ -46,6 +46,9 @@ fn ry(a: f64) -> Matrix3<f64> {
     rot_axis(&Vector3::y(), a)
 }
 
+/// A body's centre, velocity and angular momentum about its centre.
+type Momenta = (Vector3<f64>, Vector3<f64>, Vector3<f64>);
+
 /// A joint axis in the base frame: unit direction and a point on it.
 pub type Axis = (Vector3<f64>, Vector3<f64>);
 
@@ -677,7 +680,7 @@ impl<const N: usize> Lagrange<N> {
     ) -> [Vector3<f64>; N] {
         let h = 1e-4;
         // (centre, linear momentum / m, angular momentum about the centre).
-        let sample = |t: f64| -> Vec<(Vector3<f64>, Vector3<f64>, Vector3<f64>)> {
+        let sample = |t: f64| -> Vec<Momenta> {
             let qt: [f64; N] = core::array::from_fn(|i| q[i] + qd[i] * t + 0.5 * qdd[i] * t * t);
             let vt = SVector::<f64, N>::from_fn(|i, _| qd[i] + qdd[i] * t);
             self.body_states(&qt)
@@ -690,7 +693,7 @@ impl<const N: usize> Lagrange<N> {
         let mut n = [Vector3::zeros(); N];
         for (b, body) in self.bodies.iter().enumerate() {
             let Some(l) = body.link else { continue };
-            let d = |k: fn(&(Vector3<f64>, Vector3<f64>, Vector3<f64>)) -> Vector3<f64>| {
+            let d = |k: fn(&Momenta) -> Vector3<f64>| {
                 (k(&m2[b]) - k(&p2[b]) + (k(&p1[b]) - k(&m1[b])) * 8.0) / (12.0 * h)
             };
             let a = d(|x| x.1);

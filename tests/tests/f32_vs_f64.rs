@@ -119,3 +119,64 @@ fn random_robots_f32_matches_f64() {
     }
     report("random", worst);
 }
+
+/// Forward dynamics in `f32` against `f64` on the presets (with their
+/// friction, smooth Coulomb): `‖qdd32 − qdd64‖∞ ≤ 1e-4 · (1 + ‖qdd64‖∞)`
+/// (the mass matrices' condition numbers are below ~1e3, so f32 solves
+/// keep about four digits); no preset state may be refused in `f32`.
+#[test]
+fn forward_dynamics_f32_matches_f64() {
+    use gearbot_core::algorithm::forward_dynamics;
+    use gearbot_core::CoulombModel;
+    fn run<const N: usize>(name: &str, spec: &RobotSpec<f64, N>, rng: &mut Rng) {
+        let m64 = Model::new(spec).unwrap();
+        let m32 = Model::<f32, N>::new(&cast_spec(spec)).unwrap();
+        let (mut d64, mut d32) = (Data::new(), Data::new());
+        let tol = if micromath_active() { 5e-2 } else { 1e-4 };
+        for _ in 0..scaled(200) {
+            let (q, qd, _) = random_state(rng, &kinds(spec));
+            let tau: [f64; N] = rng.array(-20.0, 20.0);
+            let (q, qd, tau) = (round(&q), round(&qd), round(&tau));
+            let f = |x: &[f64; N]| x.map(|v| v as f32);
+            let a64 = *forward_dynamics(
+                &m64,
+                &mut d64,
+                &q,
+                &qd,
+                &tau,
+                CoulombModel::Smooth {
+                    velocity_scale: 0.05,
+                },
+            )
+            .unwrap();
+            let a32 = *forward_dynamics(
+                &m32,
+                &mut d32,
+                &f(&q),
+                &f(&qd),
+                &f(&tau),
+                CoulombModel::Smooth {
+                    velocity_scale: 0.05,
+                },
+            )
+            .unwrap_or_else(|e| panic!("{name}: f32 refused: {e}"));
+            let err = (0..N)
+                .map(|i| (f64::from(a32[i]) - a64[i]).abs())
+                .fold(0.0, f64::max);
+            assert!(
+                err <= tol * (1.0 + max_abs(&a64)),
+                "{name}: qdd32 {a32:?} vs qdd64 {a64:?}"
+            );
+        }
+    }
+    let mut rng = Rng::new(34);
+    for planets in 3..=6 {
+        run(
+            "planar_2r",
+            &presets::planar_2r_spec(planets).unwrap(),
+            &mut rng,
+        );
+    }
+    run("puma560", &presets::puma560_spec(), &mut rng);
+    run("gantry", &presets::gantry_spec(), &mut rng);
+}
