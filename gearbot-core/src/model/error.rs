@@ -97,6 +97,32 @@ pub enum ModelError {
     InvalidPayloadRadius,
 }
 
+impl ModelError {
+    /// The part of the description at fault, if the error names one (so a
+    /// robot-file reader can point at the right table).
+    pub fn part(&self) -> Option<Part> {
+        match *self {
+            ModelError::NonFinite(p)
+            | ModelError::NonPositiveMass(p)
+            | ModelError::InertiaNotSymmetric(p)
+            | ModelError::InertiaNotPositiveDefinite(p)
+            | ModelError::InertiaTriangleInequality(p)
+            | ModelError::RotorInertiaNonPhysical(p)
+            | ModelError::AxisNotUnit(p)
+            | ModelError::ZeroGearRatio(p)
+            | ModelError::InvalidEfficiency(p)
+            | ModelError::ZeroTeeth(p)
+            | ModelError::InconsistentTeeth(p)
+            | ModelError::ZeroPlanets(p)
+            | ModelError::CarrierOutOfRange(p)
+            | ModelError::CapacityExceeded(p)
+            | ModelError::InvalidLimits(p) => Some(p),
+            ModelError::SingularMassMatrix { joint } => Some(Part::Joint(joint)),
+            ModelError::InvalidPayloadRadius => Some(Part::Payload),
+        }
+    }
+}
+
 impl fmt::Display for ModelError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match *self {
