@@ -32,7 +32,7 @@ pub struct Actuator<T> {
     /// force `tau` is `tau / gear_ratio` (power balance), before efficiency.
     pub gear_ratio: T,
     /// Power efficiency of the gear train, in (0, 1]; used by
-    /// [`motor_torque`](crate::algorithm::motor_torque) when the motor drives
+    /// [`motor_torques`](crate::algorithm::motor_torques) when the motor drives
     /// the load.
     pub efficiency: T,
     /// Spinning elements driven by this joint.
