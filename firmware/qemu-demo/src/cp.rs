@@ -4,7 +4,9 @@
 //! double routine (`__aeabi_d*`) or the allocator, and the `nopanic-check`
 //! binary links them with `panic-never`.
 
-use gearbot_core::algorithm::{crba, forward_dynamics, inverse_dynamics, rnea, DynamicsError};
+use gearbot_core::algorithm::{
+    crba, forward_dynamics, inverse_dynamics, nonlinear_effects, rnea, DynamicsError,
+};
 use gearbot_core::{CoulombModel, Data, Model};
 
 /// Friction law used on the control path: smooth Coulomb (tanh).
@@ -13,7 +15,18 @@ pub const COULOMB: CoulombModel<f32> = CoulombModel::Smooth {
 };
 
 macro_rules! cp_fns {
-    ($n:literal, $rnea:ident, $id:ident, $crba:ident, $fd:ident) => {
+    ($n:literal, $rnea:ident, $id:ident, $crba:ident, $fd:ident, $nle:ident) => {
+        /// `nonlinear_effects` (Coriolis, centrifugal, gyroscopic, gravity).
+        #[no_mangle]
+        #[inline(never)]
+        pub fn $nle(
+            model: &Model<f32, $n>,
+            data: &mut Data<f32, $n>,
+            q: &[f32; $n],
+            qd: &[f32; $n],
+        ) -> [f32; $n] {
+            *nonlinear_effects(model, data, q, qd)
+        }
         /// `rnea` (rigid chain + rotor terms, no friction), one instance.
         #[no_mangle]
         #[inline(never)]
@@ -63,8 +76,22 @@ macro_rules! cp_fns {
     };
 }
 
-cp_fns!(2, gb_cp_rnea_2r, gb_cp_id_2r, gb_cp_crba_2r, gb_cp_fd_2r);
-cp_fns!(6, gb_cp_rnea_6r, gb_cp_id_6r, gb_cp_crba_6r, gb_cp_fd_6r);
+cp_fns!(
+    2,
+    gb_cp_rnea_2r,
+    gb_cp_id_2r,
+    gb_cp_crba_2r,
+    gb_cp_fd_2r,
+    gb_cp_nle_2r
+);
+cp_fns!(
+    6,
+    gb_cp_rnea_6r,
+    gb_cp_id_6r,
+    gb_cp_crba_6r,
+    gb_cp_fd_6r,
+    gb_cp_nle_6r
+);
 
 use crate::rig::{AbsSensor, MixedSensor, Motor};
 use gearbot_fw::{Controller, StepStatus};

@@ -465,7 +465,7 @@ fn measurements(r2: &Run, r6: &Run) {
     };
     let v2 = [0.4, -0.3];
     let v6 = [0.4, -0.3, 0.2, 0.5, -0.6, 0.7];
-    let rows: [(&str, &str, u32); 8] = [
+    let rows: [(&str, &str, u32); 10] = [
         (
             "planar_2r",
             "rnea",
@@ -478,6 +478,13 @@ fn measurements(r2: &Run, r6: &Run) {
             "inverse_dynamics",
             icount::per_call(REPS, |k| {
                 black_box(cp::gb_cp_id_2r(&arm, &mut d2, &q2(k), &v2, &v2));
+            }),
+        ),
+        (
+            "planar_2r",
+            "nonlinear_effects",
+            icount::per_call(REPS, |k| {
+                black_box(cp::gb_cp_nle_2r(&arm, &mut d2, &q2(k), &v2));
             }),
         ),
         (
@@ -506,6 +513,13 @@ fn measurements(r2: &Run, r6: &Run) {
             "inverse_dynamics",
             icount::per_call(REPS, |k| {
                 black_box(cp::gb_cp_id_6r(&puma, &mut d6, &q6(k), &v6, &v6));
+            }),
+        ),
+        (
+            "puma560",
+            "nonlinear_effects",
+            icount::per_call(REPS, |k| {
+                black_box(cp::gb_cp_nle_6r(&puma, &mut d6, &q6(k), &v6));
             }),
         ),
         (
@@ -617,7 +631,26 @@ fn measurements(r2: &Run, r6: &Run) {
         black_box(mv.sample(&start, k as f32 * 0.01));
     });
     hprintln!("@icount {} part joint_move_sample_6 {}", TRIG, n);
-    // The supervisor's check and the telemetry record of a 6-joint step.
+    // The supervisor's check and the telemetry record of a step.
+    if let Ok(mut sup) = Supervisor::new(SupervisorConfig::from_model(&arm), PERIOD) {
+        let errs = [None; 2];
+        let sat = [false; 2];
+        let n = icount::per_call(REPS, |k| {
+            let q = q2(k);
+            let obs = Observation {
+                sensor_error: &errs,
+                q: &q,
+                qd: &v2,
+                q_ref: Some(&q),
+                command_finite: true,
+                saturated: &sat,
+                setpoint_age: None,
+                elapsed_ticks: 0,
+            };
+            black_box(sup.check(&obs));
+        });
+        hprintln!("@icount {} part supervisor_check_2 {}", TRIG, n);
+    }
     if let Ok(mut sup) = Supervisor::new(SupervisorConfig::from_model(&puma), PERIOD) {
         let errs = [None; 6];
         let sat = [false; 6];

@@ -47,6 +47,8 @@ fn main() -> ! {
         core::hint::black_box([1u8, 2, 3, 4][i]);
     }
     loop {
+        core::hint::black_box(cp::gb_cp_nle_2r(&x.arm, &mut x.d2, &s2[0], &s2[1]));
+        core::hint::black_box(cp::gb_cp_nle_6r(&x.puma, &mut x.d6, &s6[0], &s6[1]));
         core::hint::black_box(cp::gb_cp_step_2r(
             &mut x.ctl2,
             &mut x.sensors2,
