@@ -197,8 +197,46 @@ pub struct MotorDriver<P, D, E> {
     direction: D,
     enable: E,
     config: MotorConfig,
+    k: DriveConstants,
     max_duty: u16,
     enabled: bool,
+}
+
+/// The products and reciprocals of [`MotorConfig`] that
+/// [`MotorDriver::command`] needs, computed once in [`MotorDriver::new`] so
+/// that a command has no division (14 cycles each on the Cortex-M4F). They
+/// round differently from the divisions by at most a few ulp.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct DriveConstants {
+    /// `1 / (k η)`: joint → motor torque while driving.
+    motor_per_joint_driving: f32,
+    /// `η / k`: joint → motor torque while back-driven.
+    motor_per_joint_braking: f32,
+    /// `1 / η`: lossless → joint torque while back-driven (`η` while
+    /// driving is the config's).
+    inverse_efficiency: f32,
+    /// `1 / K_t`, A/(N·m).
+    amps_per_nm: f32,
+    /// `K_e k`, V per joint rad/s.
+    emf_per_joint_speed: f32,
+    /// `1 / R`, S.
+    conductance: f32,
+    /// `max_duty / V_supply`, counts/V.
+    duty_per_volt: f32,
+}
+
+impl DriveConstants {
+    fn new(c: &MotorConfig, max_duty: u16) -> Self {
+        Self {
+            motor_per_joint_driving: 1.0 / (c.gear_ratio * c.efficiency),
+            motor_per_joint_braking: c.efficiency / c.gear_ratio,
+            inverse_efficiency: 1.0 / c.efficiency,
+            amps_per_nm: 1.0 / c.torque_constant,
+            emf_per_joint_speed: c.back_emf_constant * c.gear_ratio,
+            conductance: 1.0 / c.resistance,
+            duty_per_volt: f32::from(max_duty) / c.supply_voltage,
+        }
+    }
 }
 
 impl<P, D, E> MotorDriver<P, D, E>
@@ -230,6 +268,7 @@ where
             pwm,
             direction,
             enable,
+            k: DriveConstants::new(&config, max_duty),
             config,
             max_duty,
             enabled: false,
@@ -249,31 +288,47 @@ where
             return None;
         }
         let c = &self.config;
-        let tau_m = c.motor_torque(tau, qd);
-        let i_wanted = tau_m / c.torque_constant;
+        let k = &self.k;
+        // The power balance of `MotorConfig::motor_torque`, by products.
+        let driving = tau * qd >= 0.0;
+        let tau_m = tau
+            * if driving {
+                k.motor_per_joint_driving
+            } else {
+                k.motor_per_joint_braking
+            };
+        let i_wanted = tau_m * k.amps_per_nm;
         let i_max = c.current_limit;
         let current_sat = i_wanted.abs() > i_max;
         let i = clamp_symmetric(i_wanted, i_max);
-        let emf = c.back_emf_constant * c.gear_ratio * qd;
+        let emf = k.emf_per_joint_speed * qd;
         let v_wanted = c.resistance * i + emf;
         let v_max = c.supply_voltage;
         let voltage_sat = v_wanted.abs() > v_max;
         let voltage = clamp_symmetric(v_wanted, v_max);
         // Current that flows at the clamped voltage.
         let i_actual = if voltage_sat {
-            (voltage - emf) / c.resistance
+            (voltage - emf) * k.conductance
         } else {
             i
         };
-        let duty_f = voltage.abs() / v_max * f32::from(self.max_duty);
+        let duty_f = voltage.abs() * k.duty_per_volt;
         // `as` saturates float → int; the min keeps rounding inside range.
         let duty = ((duty_f + 0.5) as u16).min(self.max_duty);
+        // `MotorConfig::joint_torque`, by products.
+        let tau_lossless = i_actual * c.torque_constant * c.gear_ratio;
+        let torque = tau_lossless
+            * if tau_lossless * qd >= 0.0 {
+                c.efficiency
+            } else {
+                k.inverse_efficiency
+            };
         Some(DriveCommand {
             voltage,
             duty,
             forward: voltage >= 0.0,
             applied: Applied {
-                torque: c.joint_torque(i_actual * c.torque_constant, qd),
+                torque,
                 saturation: Saturation {
                     current: current_sat,
                     voltage: voltage_sat,
