@@ -20,6 +20,10 @@ pub enum DynamicsError {
         /// Joint of the failing pivot.
         joint: usize,
     },
+    /// The fixed-point iteration for load-dependent friction did not settle
+    /// (friction coefficients so large that friction outweighs inertia);
+    /// [`Data::qdd`](crate::Data::qdd) holds the last iterate.
+    FrictionNotConverged,
 }
 
 impl fmt::Display for DynamicsError {
@@ -27,6 +31,9 @@ impl fmt::Display for DynamicsError {
         match *self {
             DynamicsError::NonFiniteInput { joint } => {
                 write!(f, "joint {joint}: non-finite state or force")
+            }
+            DynamicsError::FrictionNotConverged => {
+                f.write_str("load-dependent friction iteration did not converge")
             }
             DynamicsError::SingularMassMatrix { joint } => {
                 write!(f, "joint {joint}: mass matrix not positive definite")
@@ -53,7 +60,9 @@ impl core::error::Error for DynamicsError {}
 ///
 /// # Errors
 /// [`DynamicsError::NonFiniteInput`] for a NaN/∞ input,
-/// [`DynamicsError::SingularMassMatrix`] if `M` is not positive definite.
+/// [`DynamicsError::SingularMassMatrix`] if `M` is not positive definite,
+/// [`DynamicsError::FrictionNotConverged`] if the load-friction iteration
+/// is still moving by more than `100 √ε` (relative) after its last pass.
 ///
 /// # Examples
 /// ```
@@ -91,7 +100,8 @@ pub fn forward_dynamics<'d, T: Real, const N: usize>(
         1
     };
     let mut qdd = [T::ZERO; N];
-    for _ in 0..passes {
+    let mut settled = true;
+    for pass in 0..passes {
         let previous = qdd;
         rnea(model, data, q, qd, &qdd);
         add_friction(model, data, qd, coulomb);
@@ -110,8 +120,14 @@ pub fn forward_dynamics<'d, T: Real, const N: usize>(
         if !(change > T::from_f64(64.0) * T::EPSILON * size) {
             break;
         }
+        if passes > 1 && pass + 1 == passes {
+            settled = !(change > T::from_f64(100.0) * T::EPSILON.sqrt() * size);
+        }
     }
     data.qdd = qdd;
+    if !settled {
+        return Err(DynamicsError::FrictionNotConverged);
+    }
     Ok(&data.qdd)
 }
 
@@ -182,5 +198,39 @@ pub(crate) fn cholesky_solve<T: Real, const N: usize>(l: &[[T; N]; N], x: &mut [
             s -= l[k][i] * x[k];
         }
         x[i] = s / l[i][i];
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{forward_dynamics, DynamicsError};
+    use crate::friction::LoadFriction;
+    use crate::{presets, CoulombModel, Data, Model};
+
+    /// Load-dependent friction strong enough to outweigh inertia has no
+    /// fixed point to iterate to: reported, not returned as a result.
+    #[test]
+    fn runaway_load_friction_is_reported() {
+        let smooth = CoulombModel::Smooth {
+            velocity_scale: 1e-3,
+        };
+        let (q, qd, tau) = (
+            [0.1, 0.2, 0.3, 0.05],
+            [0.4, -0.3, 1.0, 0.2],
+            [50.0, -20.0, 3.0, 40.0],
+        );
+        let mut data = Data::new();
+        let sane: Model<f64, 4> = presets::gantry().unwrap();
+        assert!(forward_dynamics(&sane, &mut data, &q, &qd, &tau, smooth).is_ok());
+        let mut spec = presets::gantry_spec::<f64>();
+        for j in spec.joints.iter_mut() {
+            j.friction.load = Some(LoadFriction {
+                coefficient: 5.0,
+                shaft_diameter: 0.03,
+            });
+        }
+        let runaway = Model::new(&spec).unwrap();
+        let r = forward_dynamics(&runaway, &mut data, &q, &qd, &tau, smooth);
+        assert_eq!(r.err(), Some(DynamicsError::FrictionNotConverged));
     }
 }
