@@ -135,7 +135,14 @@ impl<const N: usize> JointMove<N> {
     /// The reference at time `t` (s, clamped to `[0, duration]`) of this move
     /// started at `start`.
     pub fn sample(&self, start: &[f32; N], t: f32) -> Reference<N> {
-        let inv_t = 1.0 / self.duration;
+        self.sample_scaled(start, t, 1.0 / self.duration)
+    }
+
+    /// [`sample`](Self::sample) with `1 / duration` given (precomputed by
+    /// [`SegmentQueue`](super::SegmentQueue) when a move starts, so a
+    /// period has no division).
+    #[inline]
+    pub(crate) fn sample_scaled(&self, start: &[f32; N], t: f32, inv_t: f32) -> Reference<N> {
         let b = self.profile.blend(t * inv_t);
         let mut r = Reference::hold(*start);
         for (((q, qd), qdd), (&s, &e)) in

@@ -19,6 +19,8 @@ struct Active<const N: usize> {
     segment: JointMove<N>,
     start: [f32; N],
     step: u32,
+    /// `1 / segment.duration`, s⁻¹.
+    inv_duration: f32,
 }
 
 /// Up to `CAP` queued [`JointMove`]s plus the one playing. Each move starts
@@ -96,6 +98,7 @@ impl<const N: usize, const CAP: usize> SegmentQueue<N, CAP> {
             match self.pending.pop_front() {
                 Some(segment) => {
                     self.active = Some(Active {
+                        inv_duration: 1.0 / segment.duration,
                         segment,
                         start: self.hold,
                         step: 0,
@@ -106,7 +109,9 @@ impl<const N: usize, const CAP: usize> SegmentQueue<N, CAP> {
         }
         match &mut self.active {
             Some(a) => {
-                let r = a.segment.sample(&a.start, a.step as f32 * period);
+                let r = a
+                    .segment
+                    .sample_scaled(&a.start, a.step as f32 * period, a.inv_duration);
                 a.step = a.step.saturating_add(1);
                 r
             }
