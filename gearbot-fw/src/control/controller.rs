@@ -9,7 +9,7 @@ use crate::supervisor::{
     SupervisorConfigError,
 };
 use crate::telemetry::{Overflow, Sample, Telemetry};
-use crate::trajectory::{all_finite, JointMove, PushError, Reference, SegmentQueue};
+use crate::trajectory::{JointMove, PushError, Reference, SegmentQueue};
 use gearbot_core::algorithm::{gravity_torques, inverse_dynamics};
 use gearbot_core::model::JointKind;
 use gearbot_core::{CoulombModel, Data, Model};
@@ -422,32 +422,32 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
 
         // 3. Control law.
         let mut tau = [0.0f32; N];
-        let mut clamped = [false; N];
+        // Saturation as the supervisor sees it: the drive's report of the
+        // previous step, or a clamp in this one.
+        let mut saturated = self.saturated;
+        // Only read by the supervisor while tracking.
+        let mut command_finite = true;
         if tracking {
             self.control_law(&q, &qd, &mut tau);
-            for ((t, c), lim) in tau
+            // Σ τ·0 is ±0 exactly when every clamped τ is finite (see
+            // `all_finite`).
+            let mut tau_nan = 0.0f32;
+            for ((t, s), lim) in tau
                 .iter_mut()
-                .zip(clamped.iter_mut())
+                .zip(saturated.iter_mut())
                 .zip(self.torque_limit.iter())
             {
                 if t.abs() > *lim {
-                    *c = true;
+                    *s = true;
                     // Not `clamp`, which has a panic path; NaN never gets here.
                     *t = if *t > 0.0 { *lim } else { -*lim };
                 }
+                tau_nan += *t * 0.0;
             }
+            command_finite = (tau_nan == 0.0) & self.reference.is_finite();
         }
-        let command_finite = self.reference.is_finite() & all_finite(&tau);
 
         // 4. Supervise.
-        let mut saturated = [false; N];
-        for ((s, prev), c) in saturated
-            .iter_mut()
-            .zip(self.saturated.iter())
-            .zip(clamped.iter())
-        {
-            *s = *prev || *c;
-        }
         let setpoint_age = match (self.state, self.source) {
             (SafetyState::Running, Source::Stream { age, .. }) => Some(age),
             _ => None,
