@@ -14,9 +14,10 @@
 //! | quadrature A / B (joint 2 motor) | PB6 / PB7 | TIM4 encoder mode |
 //! | control tick | — | TIM2 update interrupt, 1 kHz |
 //!
-//! Start-up: the arm must rest at the joint zero (homing is out of scope
-//! here), the controller is armed, and the ISR plays the planar 2R move's
-//! joint targets. A panic removes torque (TIM1 main output off, enables
+//! Start-up: the arm must rest at its joint zero (both encoders are zeroed
+//! there: a homing routine is out of scope), the controller is armed, the
+//! first step holds, and then the ISR plays the planar 2R move's end point
+//! (closed-form IK, elbow down) as a zero-jerk joint move. A panic removes torque (TIM1 main output off, enables
 //! low) before it halts.
 #![no_std]
 #![no_main]
@@ -245,6 +246,15 @@ fn main() -> ! {
     ) else {
         halt()
     };
+
+    // Homing: the arm rests at its joint zero at power-up (see the module
+    // docs); the first reading starts each multi-turn count there.
+    let (mut enc1, mut enc2) = (enc1, enc2);
+    if enc1.read().is_err() || enc2.read().is_err() {
+        halt()
+    }
+    enc1.set_zero_here();
+    enc2.set_zero_here();
 
     // Controller: computed torque at 30 rad/s; a step must finish within
     // 60 % of the period.
