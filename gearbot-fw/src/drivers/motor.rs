@@ -71,18 +71,6 @@ impl core::fmt::Display for MotorConfigError {
 }
 impl core::error::Error for MotorConfigError {}
 
-/// `x` limited to `[-limit, limit]` for a finite `x` and `limit > 0`,
-/// without `f32::clamp`'s panic path.
-fn clamp_symmetric(x: f32, limit: f32) -> f32 {
-    if x > limit {
-        limit
-    } else if x < -limit {
-        -limit
-    } else {
-        x
-    }
-}
-
 fn positive(x: f32) -> bool {
     x.is_finite() && x > 0.0
 }
@@ -300,12 +288,25 @@ where
         let i_wanted = tau_m * k.amps_per_nm;
         let i_max = c.current_limit;
         let current_sat = i_wanted.abs() > i_max;
-        let i = clamp_symmetric(i_wanted, i_max);
+        // Clamp to ±i_max (not `f32::clamp`, which has a panic path):
+        // `i_wanted` is finite or ±∞, never NaN (finite inputs, finite
+        // constants), so the clamped value is the limit with its sign, a bit
+        // operation.
+        let i = if current_sat {
+            i_max.copysign(i_wanted)
+        } else {
+            i_wanted
+        };
         let emf = k.emf_per_joint_speed * qd;
         let v_wanted = c.resistance * i + emf;
         let v_max = c.supply_voltage;
         let voltage_sat = v_wanted.abs() > v_max;
-        let voltage = clamp_symmetric(v_wanted, v_max);
+        // As for the current: `v_wanted` is finite or ±∞.
+        let voltage = if voltage_sat {
+            v_max.copysign(v_wanted)
+        } else {
+            v_wanted
+        };
         // Current that flows at the clamped voltage.
         let i_actual = if voltage_sat {
             (voltage - emf) * k.conductance
@@ -314,7 +315,8 @@ where
         };
         let duty_f = voltage.abs() * k.duty_per_volt;
         // `as` saturates float → int; the min keeps rounding inside range.
-        let duty = ((duty_f + 0.5) as u16).min(self.max_duty);
+        // (`as u32` is one saturating vcvt; the value is below 2¹⁶ anyway.)
+        let duty = ((duty_f + 0.5) as u32).min(u32::from(self.max_duty)) as u16;
         // `MotorConfig::joint_torque`, by products.
         let tau_lossless = i_actual * c.torque_constant * c.gear_ratio;
         let torque = tau_lossless
