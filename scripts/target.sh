@@ -253,6 +253,14 @@ cmd_qemu() {
     rm -f "$icount_new"
     echo "    instruction counts and stack peaks: ci/expected/qemu-icount.txt"
     grep -v '^#' ci/expected/qemu-icount.txt | sed 's/^/    /'
+    # Issue 5's targets (reported, not enforced).
+    awk '
+        BEGIN { t["puma560 inverse_dynamics"] = 3000; t["puma560 control_step_mean"] = 4000
+                t["planar_2r control_step_mean"] = 800 }
+        $1 == "icount" && (($3 " " $4) in t) {
+            lim = t[$3 " " $4]
+            printf "    target %-9s %-28s %6d <= %4d: %s\n", $2, $3 " " $4, $5, lim, ($5 <= lim ? "met" : sprintf("missed (%.1fx)", $5 / lim))
+        }' ci/expected/qemu-icount.txt
     [ $fail = 0 ] || die "QEMU run (see above)"
 }
 
