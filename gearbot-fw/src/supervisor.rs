@@ -323,17 +323,26 @@ struct JointCounters {
 }
 
 /// One joint's limits, unpacked from the configuration once so that the
-/// check is a few compares: a disabled check has `false` in its flag (its
-/// bound is then unused).
+/// check is a few compares. The speed and following-error bounds are kept as
+/// the bits of the (positive) bound: for `x` not NaN, `|x| <= b` is
+/// `bits(x) & 0x7FFF_FFFF <= bits(b)` (IEEE order of non-negative floats is
+/// the integer order of their bits), and a NaN's magnitude bits exceed every
+/// finite bound, so it is out of range as with `!(|x| <= b)`. A disabled
+/// bound is `u32::MAX`: nothing is beyond it, NaN included (as when the
+/// check is not made). The position check has its flag.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 struct JointLimits {
     min: f32,
     max: f32,
-    speed: f32,
-    following: f32,
+    speed_bits: u32,
+    following_bits: u32,
     position_on: bool,
-    speed_on: bool,
-    following_on: bool,
+}
+
+/// `|x| > bound` (or `x` NaN) for a bound from [`JointLimits`].
+#[inline(always)]
+fn beyond(x: f32, bound_bits: u32) -> bool {
+    x.to_bits() & 0x7FFF_FFFF > bound_bits
 }
 
 /// What one control step measured and computed, as the supervisor sees it.
@@ -398,11 +407,10 @@ impl<const N: usize> Supervisor<N> {
             JointLimits {
                 min: range.map_or(0.0, |r| r.min),
                 max: range.map_or(0.0, |r| r.max),
-                speed: speed.unwrap_or(0.0),
-                following: following.unwrap_or(0.0),
+                // Validated finite and > 0.
+                speed_bits: speed.map_or(u32::MAX, f32::to_bits),
+                following_bits: following.map_or(u32::MAX, f32::to_bits),
                 position_on: range.is_some(),
-                speed_on: speed.is_some(),
-                following_on: following.is_some(),
             }
         });
         Ok(Self {
@@ -490,8 +498,8 @@ impl<const N: usize> Supervisor<N> {
             // The conditions present, as a mask of fault bits.
             let non_finite = !(q.is_finite() & qd.is_finite());
             let position_out = l.position_on & !((q >= l.min) & (q <= l.max));
-            let speed_out = l.speed_on & !(qd.abs() <= l.speed);
-            let off = tracking & l.following_on & !((*r - q).abs() <= l.following);
+            let speed_out = beyond(qd, l.speed_bits);
+            let off = tracking & beyond(*r - q, l.following_bits);
             let present = bit(err.is_some(), SENSOR)
                 | bit(non_finite, NON_FINITE)
                 | bit(position_out, POSITION)

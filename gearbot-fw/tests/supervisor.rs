@@ -489,3 +489,286 @@ fn limits_are_validated_nan_and_inverted_are_errors() {
     }
     assert_eq!(Controller::<2>::new(c).err(), Some(ConfigError::Gains));
 }
+
+mod reference_check {
+    //! The supervisor's check as it was first written (one pass, `Option`
+    //! limits, a debounce per condition), kept here as the reference the
+    //! two-pass check must match exactly.
+    // `!(x <= limit)` is deliberate, as in the library: NaN is out of range.
+    #![allow(clippy::neg_cmp_op_on_partial_ord)]
+    use gearbot_fw::supervisor::{
+        Fault, FaultKind, FaultSet, Observation, Reaction, Supervisor, SupervisorConfig,
+    };
+
+    fn steps_for(time: f32, period: f32) -> u32 {
+        let n = (time / period - 1e-4).ceil();
+        if n >= 1.0 {
+            n as u32
+        } else {
+            1
+        }
+    }
+
+    #[derive(Clone, Copy, Default)]
+    struct Debounce(u32);
+    impl Debounce {
+        fn feed(&mut self, c: bool, limit: u32) -> bool {
+            self.0 = if c { self.0.saturating_add(1) } else { 0 };
+            self.0 >= limit
+        }
+    }
+
+    pub struct Old<const N: usize> {
+        c: SupervisorConfig<N>,
+        saturation_steps: u32,
+        following_steps: u32,
+        setpoint_steps: u32,
+        d: [[Debounce; 5]; N],
+        deadline: Debounce,
+        pub latched: FaultSet,
+        pub active: FaultSet,
+        pub first: Option<Fault>,
+    }
+
+    impl<const N: usize> Old<N> {
+        pub fn new(c: SupervisorConfig<N>, period: f32) -> Self {
+            Self {
+                saturation_steps: c.saturation_time.map_or(u32::MAX, |t| steps_for(t, period)),
+                following_steps: steps_for(c.following_error_time, period),
+                setpoint_steps: c
+                    .setpoint_timeout
+                    .map_or(u32::MAX, |t| steps_for(t, period)),
+                c,
+                d: [[Debounce::default(); 5]; N],
+                deadline: Debounce::default(),
+                latched: FaultSet::EMPTY,
+                active: FaultSet::EMPTY,
+                first: None,
+            }
+        }
+
+        pub fn check(&mut self, obs: &Observation<'_, N>) -> Option<(Fault, Reaction)> {
+            let mut active = FaultSet::EMPTY;
+            let mut worst: Option<(Fault, Reaction)> = None;
+            let c = self.c;
+            let mut trip = |s: &mut Self, fault: Fault, active: &mut FaultSet| {
+                active.insert(fault.kind);
+                let reaction = c.reactions.of(fault.kind);
+                if !s.latched.contains(fault.kind) {
+                    s.latched.insert(fault.kind);
+                    if s.first.is_none() {
+                        s.first = Some(fault);
+                    }
+                    let replace = match worst {
+                        None => true,
+                        Some((_, r)) => {
+                            r == Reaction::ControlledStop && reaction == Reaction::TorqueOff
+                        }
+                    };
+                    if replace {
+                        worst = Some((fault, reaction));
+                    }
+                }
+            };
+            let ls = u32::from(c.limit_samples);
+            for j in 0..N {
+                let fault = |kind| Fault {
+                    kind,
+                    joint: Some(j as u8),
+                    sensor_error: None,
+                };
+                let err = obs.sensor_error[j];
+                let (q, qd) = (obs.q[j], obs.qd[j]);
+                if self.d[j][0].feed(err.is_some(), u32::from(c.sensor_failures)) {
+                    let f = Fault {
+                        sensor_error: err,
+                        ..fault(FaultKind::Sensor)
+                    };
+                    trip(self, f, &mut active);
+                } else if err.is_some() {
+                    active.insert(FaultKind::Sensor);
+                }
+                if !(q.is_finite() && qd.is_finite()) {
+                    trip(self, fault(FaultKind::NonFinite), &mut active);
+                }
+                if let Some(r) = c.position_limits[j] {
+                    let out = !(q >= r.min && q <= r.max);
+                    if self.d[j][1].feed(out, ls) {
+                        trip(self, fault(FaultKind::PositionLimit), &mut active);
+                    } else if out {
+                        active.insert(FaultKind::PositionLimit);
+                    }
+                }
+                if let Some(v) = c.speed_limits[j] {
+                    let out = !(qd.abs() <= v);
+                    if self.d[j][2].feed(out, ls) {
+                        trip(self, fault(FaultKind::Overspeed), &mut active);
+                    } else if out {
+                        active.insert(FaultKind::Overspeed);
+                    }
+                }
+                let sat = obs.saturated[j] && obs.q_ref.is_some();
+                if self.d[j][3].feed(sat, self.saturation_steps) {
+                    trip(self, fault(FaultKind::TorqueSaturation), &mut active);
+                }
+                let off = match (obs.q_ref, c.following_error[j]) {
+                    (Some(r), Some(b)) => !((r[j] - q).abs() <= b),
+                    _ => false,
+                };
+                if self.d[j][4].feed(off, self.following_steps) {
+                    trip(self, fault(FaultKind::FollowingError), &mut active);
+                }
+            }
+            let global = |kind| Fault {
+                kind,
+                joint: None,
+                sensor_error: None,
+            };
+            if obs.q_ref.is_some() && !obs.command_finite {
+                trip(self, global(FaultKind::NonFinite), &mut active);
+            }
+            if obs.setpoint_age.is_some_and(|a| a >= self.setpoint_steps) {
+                trip(self, global(FaultKind::SetpointTimeout), &mut active);
+            }
+            let over = c.deadline_ticks.is_some_and(|d| obs.elapsed_ticks > d);
+            if self.deadline.feed(over, u32::from(c.deadline_overruns)) {
+                trip(self, global(FaultKind::DeadlineOverrun), &mut active);
+            } else if over {
+                active.insert(FaultKind::DeadlineOverrun);
+            }
+            self.active = active;
+            worst
+        }
+    }
+
+    /// Same answers, same latches, same first fault, same active set.
+    pub fn agree<const N: usize>(new: &Supervisor<N>, old: &Old<N>) -> bool {
+        new.faults() == old.latched
+            && new.first_fault() == old.first
+            && new.active_conditions() == old.active
+    }
+}
+
+#[test]
+fn two_pass_check_matches_the_one_pass_reference() {
+    use gearbot_fw::supervisor::{Observation, Supervisor};
+    const N: usize = 3;
+    // A tiny deterministic generator (xorshift), no dependency.
+    let mut seed = 0x9E37_79B9_7F4A_7C15u64;
+    let mut next = move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        seed
+    };
+    let specials = [
+        f32::NAN,
+        -f32::NAN,
+        f32::INFINITY,
+        f32::NEG_INFINITY,
+        0.0,
+        -0.0,
+        1.0,
+        -1.0,
+        2.0,
+        -2.0,
+        0.5,
+        -0.5,
+        3.0,
+        1.0e30,
+    ];
+    let period = 0.001;
+    let (mut mismatches, mut trips, mut resets) = (0, 0, 0);
+    for config_case in 0..40 {
+        let mut c = SupervisorConfig::<N> {
+            position_limits: [
+                Some(Range {
+                    min: -1.0,
+                    max: 1.0,
+                }),
+                None,
+                Some(Range { min: 0.0, max: 2.0 }),
+            ],
+            speed_limits: [Some(2.0), Some(0.5), None],
+            torque_limits: [None; N],
+            limit_samples: 1 + (config_case % 3) as u16,
+            sensor_failures: 1 + (config_case % 2) as u16,
+            saturation_time: if config_case % 4 == 0 {
+                None
+            } else {
+                Some(0.002)
+            },
+            following_error: [Some(0.5), None, Some(1.0)],
+            following_error_time: if config_case % 5 == 0 { 0.0005 } else { 0.003 },
+            setpoint_timeout: if config_case % 3 == 0 {
+                None
+            } else {
+                Some(0.003)
+            },
+            deadline_ticks: if config_case % 2 == 0 {
+                None
+            } else {
+                Some(100)
+            },
+            deadline_overruns: 2,
+            stop_deceleration: [10.0; N],
+            stop_hold: 0.0,
+            reactions: Default::default(),
+        };
+        if config_case % 7 == 3 {
+            c.reactions.following_error = Reaction::TorqueOff;
+        }
+        let mut new = Supervisor::new(c, period).unwrap();
+        let mut old = reference_check::Old::new(c, period);
+        for step in 0..400 {
+            let mut pick = || {
+                let r = next();
+                if r % 4 == 0 {
+                    specials[(r >> 8) as usize % specials.len()]
+                } else {
+                    ((r >> 16) % 4000) as f32 / 1000.0 - 2.0
+                }
+            };
+            let q: [f32; N] = core::array::from_fn(|_| pick());
+            let qd: [f32; N] = core::array::from_fn(|_| pick());
+            let q_ref: [f32; N] = core::array::from_fn(|_| pick());
+            let r = next();
+            let sensor_error: [Option<SensorErrorKind>; N] = core::array::from_fn(|j| {
+                ((r >> (3 * j)) % 5 == 0).then_some(SensorErrorKind::Parity)
+            });
+            let saturated: [bool; N] = core::array::from_fn(|j| (r >> (20 + j)) % 3 == 0);
+            // Every other stretch of 25 steps is calm, so that resets succeed.
+            let calm = (step / 25) % 2 == 1;
+            let (q, qd, q_ref, sensor_error, saturated) = if calm {
+                ([0.5; N], [0.1; N], [0.5; N], [None; N], [false; N])
+            } else {
+                (q, qd, q_ref, sensor_error, saturated)
+            };
+            let obs = Observation {
+                sensor_error: &sensor_error,
+                q: &q,
+                qd: &qd,
+                q_ref: (calm || (r >> 30) % 4 != 0).then_some(&q_ref),
+                command_finite: calm || (r >> 33) % 6 != 0,
+                saturated: &saturated,
+                setpoint_age: (!calm && (r >> 36) % 3 == 0).then_some(((r >> 40) % 6) as u32),
+                elapsed_ticks: if calm { 0 } else { ((r >> 44) % 200) as u32 },
+            };
+            let a = new.check(&obs);
+            let b = old.check(&obs);
+            trips += usize::from(a.is_some());
+            if a != b || !reference_check::agree(&new, &old) {
+                mismatches += 1;
+                eprintln!("case {config_case} step {step}: {a:?} vs {b:?}");
+            }
+            // Reset now and then (both refuse while a condition is present).
+            if step % 50 == 49 && new.reset().is_ok() {
+                old = reference_check::Old::new(c, period);
+                resets += 1;
+            }
+        }
+    }
+    assert_eq!(mismatches, 0);
+    // The cases do exercise the trip and reset paths.
+    assert!(trips > 100 && resets > 10, "{trips} trips, {resets} resets");
+}
