@@ -109,6 +109,7 @@ impl<E: MotorEncoder> JointEncoder<E> {
 impl<E: MotorEncoder> JointSensor for JointEncoder<E> {
     type Error = E::Error;
 
+    #[inline(always)]
     fn read(&mut self) -> Result<JointState, Self::Error> {
         match self.encoder.read_raw() {
             Ok(raw) => {
