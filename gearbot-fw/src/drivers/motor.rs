@@ -354,6 +354,7 @@ where
 {
     type Error = MotorError<P::Error, E::Error>;
 
+    #[inline(always)]
     fn set_torque(&mut self, tau: f32, qd: f32) -> Result<Applied, Self::Error> {
         let Some(cmd) = self.command(tau, qd) else {
             let _ = self.disable();
