@@ -686,7 +686,11 @@ fn two_pass_check_matches_the_one_pass_reference() {
                     min: -1.0,
                     max: 1.0,
                 }),
-                None,
+                // A range ending at 0 every other case (±0 at both ends).
+                (config_case % 2 == 1).then_some(Range {
+                    min: -2.0,
+                    max: 0.0,
+                }),
                 Some(Range { min: 0.0, max: 2.0 }),
             ],
             speed_limits: [Some(2.0), Some(0.5), None],
