@@ -105,6 +105,7 @@ fn presets_f32_matches_f64() {
         "gantry",
         check("gantry", &presets::gantry_spec(), &mut rng, 2000),
     );
+    report("arm7", check("arm7", &presets::arm7_spec(), &mut rng, 2000));
 }
 
 #[test]

@@ -139,6 +139,10 @@ fn presets_agree_with_lagrange() {
     compare("puma560", &spec, &Lagrange::from_spec(&spec), &mut rng, 60);
     let spec = presets::gantry_spec::<f64>();
     compare("gantry", &spec, &Lagrange::from_spec(&spec), &mut rng, 40);
+    let spec = presets::arm7_spec::<f64>();
+    compare("arm7", &spec, &Lagrange::from_spec(&spec), &mut rng, 30);
+    let spec = presets::chain_spec::<f64, 12>();
+    compare("chain12", &spec, &Lagrange::from_spec(&spec), &mut rng, 10);
 }
 
 /// The planar arm's gearboxes modelled member by member (each planet on its
