@@ -157,6 +157,18 @@ if icount.exists():
             t = targets.get((preset, alg))
             verdict = "" if t is None else f"≤ {t:,}: {'met' if a <= t else 'not met'}"
             w(f"| {preset} | {alg} | {a:,} | {b if b is None else f'{b:,}'} | {verdict} |")
+    arm7 = rows.get(("icount", "libm", "arm7", "inverse_dynamics"))
+    if arm7 is not None:
+        w(f"| arm7 | inverse_dynamics | {arm7:,} | | |")
+    chain = [(n, rows.get(("icount", "libm", f"chain{n}", "inverse_dynamics"))) for n in (2, 4, 6, 8, 12)]
+    if all(c is not None for _, c in chain):
+        w()
+        w("Cost against chain length on the M4F (inverse dynamics, synthetic chain, own f32 trig):")
+        w()
+        w("| N | instructions | per joint |")
+        w("|---:|---:|---:|")
+        for n, c in chain:
+            w(f"| {n} | {c:,} | {c / n:.0f} |")
     parts = sorted(k for k in rows if k[0] == "icount" and k[1] == "libm" and k[2] == "part")
     if parts:
         w()

@@ -141,6 +141,9 @@ build_images() {
             die "firmware/qemu-demo ($trig) does not build"
         cp "$(tdir)/$TARGET/release/qemu-demo" "$out/qemu-demo-$trig.elf"
     done
+    tcargo "$root/firmware" build --release -q --locked --bin qemu-demo --features scaling ||
+        die "firmware/qemu-demo (scaling) does not build"
+    cp "$(tdir)/$TARGET/release/qemu-demo" "$out/qemu-demo-scaling.elf"
 }
 
 run_qemu() { # ELF -> stdout of the run; exit status of the image
@@ -239,6 +242,15 @@ cmd_qemu() {
             echo "flash $trig ${preset#*:} control_step_code_bytes $bytes" >>"$icount_new"
         done
     done
+    # Cost against chain length (7-joint arm, 2-12-joint chains): a third
+    # image whose output and size are not tracked, only its counts.
+    local slog sstatus=0
+    slog=$(run_qemu "$out/qemu-demo-scaling.elf") || sstatus=$?
+    if [ $sstatus != 0 ]; then
+        echo "    qemu-demo (scaling): the image failed (status $sstatus)" >&2
+        fail=1
+    fi
+    printf '%s\n' "$slog" | grep -E '^@icount [a-z]+ (arm7|chain[0-9]+) ' | sed 's/^@//' >>"$icount_new" || true
     # Instruction counts: compare with the committed file, warn only.
     if [ -f ci/expected/qemu-icount.txt ]; then
         awk -v pct="$ICOUNT_WARN_PCT" '

@@ -89,6 +89,8 @@ fn main() -> ! {
     let ok = r2.as_ref().is_some_and(|r| r.ok) && r6.as_ref().is_some_and(|r| r.ok);
     if let (Some(r2), Some(r6)) = (&r2, &r6) {
         measurements(r2, r6);
+        #[cfg(feature = "scaling")]
+        scaling();
     }
     if ok {
         hprintln!("PASS");
@@ -730,4 +732,41 @@ fn measurements(r2: &Run, r6: &Run) {
     );
     hprintln!("@stack {} planar_2r control_step {}", TRIG, r2.step_stack);
     hprintln!("@stack {} puma560 control_step {}", TRIG, r6.step_stack);
+}
+
+/// Inverse dynamics (full rotor terms, smooth friction) of the 7-joint arm
+/// and of synthetic chains of 2–12 joints: the cost against chain length.
+#[cfg(feature = "scaling")]
+fn scaling() {
+    fn id_count<const N: usize>(spec: &gearbot_core::RobotSpec<f32, N>) -> Option<u32> {
+        let model = gearbot_core::Model::new(spec).ok()?;
+        let mut data = Data::<f32, N>::new();
+        let v: [f32; N] = core::array::from_fn(|i| 0.3 - 0.1 * i as f32);
+        Some(icount::per_call(32, |k| {
+            let q: [f32; N] = core::array::from_fn(|i| 0.2 + 0.01 * k as f32 - 0.05 * i as f32);
+            black_box(*gearbot_core::algorithm::inverse_dynamics(
+                &model,
+                &mut data,
+                &q,
+                &v,
+                &v,
+                cp::COULOMB,
+            ));
+        }))
+    }
+    if let Some(n) = id_count(&presets::arm7_spec::<f32>()) {
+        hprintln!("@icount {} arm7 inverse_dynamics {}", TRIG, n);
+    }
+    let chains = [
+        (2, id_count(&presets::chain_spec::<f32, 2>())),
+        (4, id_count(&presets::chain_spec::<f32, 4>())),
+        (6, id_count(&presets::chain_spec::<f32, 6>())),
+        (8, id_count(&presets::chain_spec::<f32, 8>())),
+        (12, id_count(&presets::chain_spec::<f32, 12>())),
+    ];
+    for (joints, n) in chains {
+        if let Some(n) = n {
+            hprintln!("@icount {} chain{} inverse_dynamics {}", TRIG, joints, n);
+        }
+    }
 }
