@@ -617,11 +617,12 @@ impl RobotFile {
     pub fn model_error(&self, src: &Source<'_>, e: ModelError) -> FileError {
         let joint = match error_part(&e) {
             Some(Part::Joint(j) | Part::Link(j) | Part::Actuator(j)) => Some(j),
-            Some(Part::Rotor { joint, .. } | Part::Stage { joint, .. }) => Some(joint),
-            _ => match e {
-                ModelError::SingularMassMatrix { joint } => Some(joint),
-                _ => None,
-            },
+            Some(
+                Part::Rotor { joint, .. }
+                | Part::RigidPart { joint, .. }
+                | Part::Stage { joint, .. },
+            ) => Some(joint),
+            _ => None,
         };
         let (span, label) = match joint.and_then(|j| self.joints.get(j).map(|s| (j, s))) {
             Some((j, s)) => (
@@ -630,16 +631,7 @@ impl RobotFile {
             ),
             None => (None, String::new()),
         };
-        let mut msg = format!("{e}{label}");
-        if let Some(Part::Rotor { element, .. }) = error_part(&e) {
-            if element >= gearbot_core::actuator::MAX_ROTOR_ELEMENTS {
-                msg.push_str(&format!(
-                    " [element {} is rigid part {} of the actuator]",
-                    element,
-                    element - gearbot_core::actuator::MAX_ROTOR_ELEMENTS
-                ));
-            }
-        }
+        let msg = format!("{e}{label}");
         FileError::at(src.path, src.text, span, msg)
     }
 
@@ -739,26 +731,7 @@ fn joint_label(j: usize, jf: &JointFile) -> String {
 
 /// The part a model error is about, if it names one.
 pub fn error_part(e: &ModelError) -> Option<Part> {
-    use ModelError as E;
-    match *e {
-        E::NonFinite(p)
-        | E::NonPositiveMass(p)
-        | E::InertiaNotSymmetric(p)
-        | E::InertiaNotPositiveDefinite(p)
-        | E::InertiaTriangleInequality(p)
-        | E::RotorInertiaNonPhysical(p)
-        | E::AxisNotUnit(p)
-        | E::ZeroGearRatio(p)
-        | E::InvalidEfficiency(p)
-        | E::ZeroTeeth(p)
-        | E::InconsistentTeeth(p)
-        | E::ZeroPlanets(p)
-        | E::CarrierOutOfRange(p)
-        | E::CapacityExceeded(p)
-        | E::InvalidLimits(p) => Some(p),
-        E::InvalidPayloadRadius => Some(Part::Payload),
-        _ => None,
-    }
+    e.part()
 }
 
 impl JointFile {

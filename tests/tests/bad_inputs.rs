@@ -169,10 +169,7 @@ fn non_finite_numbers() {
         );
         assert_eq!(
             with(|s| s.actuators[2].parts[0].mass = bad),
-            NonFinite(Part::Rotor {
-                joint: 2,
-                element: MAX_ROTOR_ELEMENTS
-            })
+            NonFinite(Part::RigidPart { joint: 2, part: 0 })
         );
         assert_eq!(
             with(|s| s.actuators[2].gear_ratio = bad),
@@ -280,10 +277,7 @@ fn bad_axes() {
         );
         assert_eq!(
             with(|s| s.actuators[2].parts[0].axis = axis),
-            AxisNotUnit(Part::Rotor {
-                joint: 2,
-                element: MAX_ROTOR_ELEMENTS
-            })
+            AxisNotUnit(Part::RigidPart { joint: 2, part: 0 })
         );
     }
 }
@@ -355,10 +349,7 @@ fn carrier_out_of_range() {
     );
     assert_eq!(
         with(|s| s.actuators[2].parts[0].carrier = Carrier::Link(7)),
-        ModelError::CarrierOutOfRange(Part::Rotor {
-            joint: 2,
-            element: MAX_ROTOR_ELEMENTS
-        })
+        ModelError::CarrierOutOfRange(Part::RigidPart { joint: 2, part: 0 })
     );
     // Every in-range carrier is accepted (Inboard of joint 0 is the base).
     for c in [

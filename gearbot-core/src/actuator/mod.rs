@@ -81,15 +81,8 @@ impl<T: Real> Actuator<T> {
         for (element, r) in self.rotors.iter().enumerate() {
             r.validate(Part::Rotor { joint, element }, joint, n_links)?;
         }
-        for (element, p) in self.parts.iter().enumerate() {
-            p.validate(
-                Part::Rotor {
-                    joint,
-                    element: MAX_ROTOR_ELEMENTS + element,
-                },
-                joint,
-                n_links,
-            )?;
+        for (part, p) in self.parts.iter().enumerate() {
+            p.validate(Part::RigidPart { joint, part }, joint, n_links)?;
         }
         Ok(())
     }

@@ -19,6 +19,13 @@ pub enum Part {
         /// Element index in that joint's actuator.
         element: usize,
     },
+    /// Rigid (non-spinning) part `part` of joint `joint`'s actuator.
+    RigidPart {
+        /// Driving joint.
+        joint: usize,
+        /// Index in that joint's actuator's `parts`.
+        part: usize,
+    },
     /// Planetary stage `stage` of joint `joint`'s actuator.
     Stage {
         /// Driven joint.
@@ -40,6 +47,7 @@ impl fmt::Display for Part {
             Part::Joint(j) => write!(f, "joint {j}"),
             Part::Link(l) => write!(f, "link {l}"),
             Part::Rotor { joint, element } => write!(f, "rotor element {element} of joint {joint}"),
+            Part::RigidPart { joint, part } => write!(f, "rigid part {part} of joint {joint}"),
             Part::Stage { joint, stage } => write!(f, "planetary stage {stage} of joint {joint}"),
             Part::Actuator(j) => write!(f, "actuator of joint {j}"),
             Part::Gravity => f.write_str("gravity"),
