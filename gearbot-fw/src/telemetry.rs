@@ -4,7 +4,6 @@
 use crate::control::SafetyState;
 use crate::supervisor::FaultSet;
 use core::num::NonZeroU32;
-use heapless::Deque;
 
 /// One control step, as recorded.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -37,11 +36,32 @@ pub enum Overflow {
     Refuse,
 }
 
+impl<const N: usize> Sample<N> {
+    /// The value unused ring slots hold.
+    const EMPTY: Self = Self {
+        step: 0,
+        q: [0.0; N],
+        qd: [0.0; N],
+        q_ref: [0.0; N],
+        tau: [0.0; N],
+        state: SafetyState::Disarmed,
+        faults: FaultSet(0),
+    };
+}
+
 /// A ring buffer of `CAP` [`Sample`]s; every `decimation`-th step is
 /// recorded. [`dropped`](Self::dropped) counts the samples lost to overflow.
+///
+/// A plain array of initialized slots with a head index and a length, so a
+/// sample is written straight into its slot (no `Option` or `MaybeUninit`
+/// moves), and a full flight recorder overwrites its oldest slot in place.
 #[derive(Clone, Debug)]
 pub struct Telemetry<const N: usize, const CAP: usize> {
-    buffer: Deque<Sample<N>, CAP>,
+    slots: [Sample<N>; CAP],
+    /// Index of the oldest sample (< CAP, or 0 when CAP is 0).
+    head: usize,
+    /// Samples held (≤ CAP).
+    len: usize,
     overflow: Overflow,
     decimation: NonZeroU32,
     dropped: u32,
@@ -51,7 +71,9 @@ impl<const N: usize, const CAP: usize> Telemetry<N, CAP> {
     /// Empty; `decimation` 0 is read as 1.
     pub const fn new(overflow: Overflow, decimation: u32) -> Self {
         Self {
-            buffer: Deque::new(),
+            slots: [Sample::EMPTY; CAP],
+            head: 0,
+            len: 0,
             overflow,
             decimation: match NonZeroU32::new(decimation) {
                 Some(d) => d,
@@ -61,36 +83,66 @@ impl<const N: usize, const CAP: usize> Telemetry<N, CAP> {
         }
     }
 
+    /// `head + k` wrapped into the ring, for `k ≤ CAP`.
+    #[inline(always)]
+    fn index(&self, k: usize) -> usize {
+        if CAP == 0 {
+            return 0;
+        }
+        let i = self.head + k;
+        if i >= CAP {
+            i - CAP
+        } else {
+            i
+        }
+    }
+
     /// Records `sample` if its step is due (`step % decimation == 0`).
+    #[inline]
     pub fn record(&mut self, sample: Sample<N>) {
-        if sample.step % self.decimation != 0 {
+        // Every step at the default decimation: no division then.
+        if self.decimation.get() != 1 && sample.step % self.decimation != 0 {
             return;
         }
-        if self.buffer.is_full() {
+        let at = if self.len == CAP {
             self.dropped = self.dropped.saturating_add(1);
             match self.overflow {
                 Overflow::Refuse => return,
                 Overflow::OverwriteOldest => {
-                    let _ = self.buffer.pop_front();
+                    // The oldest slot becomes the newest.
+                    let at = self.head;
+                    self.head = self.index(1);
+                    at
                 }
             }
+        } else {
+            self.len += 1;
+            self.index(self.len - 1)
+        };
+        if let Some(slot) = self.slots.get_mut(at) {
+            *slot = sample;
         }
-        let _ = self.buffer.push_back(sample);
     }
 
     /// The oldest sample, removed.
     pub fn pop(&mut self) -> Option<Sample<N>> {
-        self.buffer.pop_front()
+        if self.len == 0 {
+            return None;
+        }
+        let s = self.slots.get(self.head).copied();
+        self.head = self.index(1);
+        self.len -= 1;
+        s
     }
 
     /// Samples held.
     pub fn len(&self) -> usize {
-        self.buffer.len()
+        self.len
     }
 
     /// No sample held.
     pub fn is_empty(&self) -> bool {
-        self.buffer.is_empty()
+        self.len == 0
     }
 
     /// Samples lost to overflow.
@@ -100,6 +152,6 @@ impl<const N: usize, const CAP: usize> Telemetry<N, CAP> {
 
     /// The samples held, oldest first.
     pub fn iter(&self) -> impl Iterator<Item = &Sample<N>> {
-        self.buffer.iter()
+        (0..self.len).filter_map(move |k| self.slots.get(self.index(k)))
     }
 }

@@ -93,6 +93,31 @@ fn telemetry_refuse_policy_keeps_the_first_samples() {
     assert_eq!(t.pop().unwrap().step, 0);
     t.record(sample(9));
     assert_eq!(t.iter().map(|s| s.step).collect::<Vec<_>>(), vec![1, 2, 9]);
+
+    // The flight recorder keeps the latest CAP, oldest first, across many
+    // wraps of the ring, with decimation, and drains in order.
+    let mut t: Telemetry<1, 3> = Telemetry::new(Overflow::OverwriteOldest, 2);
+    for k in 0..20 {
+        t.record(sample(k));
+    }
+    assert_eq!(
+        t.iter().map(|s| s.step).collect::<Vec<_>>(),
+        vec![14, 16, 18]
+    );
+    assert_eq!(t.dropped(), 7);
+    assert_eq!(t.pop().unwrap().step, 14);
+    t.record(sample(20));
+    t.record(sample(22));
+    assert_eq!(t.dropped(), 8);
+    let drained: Vec<u32> = core::iter::from_fn(|| t.pop()).map(|s| s.step).collect();
+    assert_eq!(drained, vec![18, 20, 22]);
+    assert!(t.is_empty() && t.pop().is_none());
+    // A zero-capacity recorder only counts.
+    let mut z: Telemetry<1, 0> = Telemetry::new(Overflow::OverwriteOldest, 1);
+    for k in 0..5 {
+        z.record(sample(k));
+    }
+    assert_eq!((z.len(), z.dropped(), z.pop()), (0, 5, None));
 }
 
 #[test]
