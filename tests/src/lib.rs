@@ -27,102 +27,12 @@ pub mod lagrange;
 pub mod random;
 pub mod rng;
 
-use gearbot_core::actuator::{Actuator, RigidPart, RotorElement};
-use gearbot_core::friction::{Friction, LoadFriction};
-use gearbot_core::model::{Geometry, JointSpec, Limits, MassProperties, Payload, Range, RobotSpec};
+use gearbot_core::model::RobotSpec;
 use gearbot_core::Real;
 
 /// Every number of `spec` converted to `T` (rounded for `f32`).
 pub fn cast_spec<T: Real, const N: usize>(spec: &RobotSpec<f64, N>) -> RobotSpec<T, N> {
-    let f = T::from_f64;
-    let a3 = |a: [f64; 3]| a.map(f);
-    RobotSpec {
-        joints: core::array::from_fn(|i| {
-            let j = &spec.joints[i];
-            JointSpec {
-                kind: j.kind,
-                geometry: match j.geometry {
-                    Geometry::Dh { a, alpha, d, theta } => Geometry::Dh {
-                        a: f(a),
-                        alpha: f(alpha),
-                        d: f(d),
-                        theta: f(theta),
-                    },
-                    Geometry::ModifiedDh { a, alpha, d, theta } => Geometry::ModifiedDh {
-                        a: f(a),
-                        alpha: f(alpha),
-                        d: f(d),
-                        theta: f(theta),
-                    },
-                    Geometry::Origin { xyz, rpy, axis } => Geometry::Origin {
-                        xyz: a3(xyz),
-                        rpy: a3(rpy),
-                        axis: a3(axis),
-                    },
-                },
-                limits: Limits {
-                    position: j.limits.position.map(|r| Range {
-                        min: f(r.min),
-                        max: f(r.max),
-                    }),
-                    velocity: j.limits.velocity.map(f),
-                    torque: j.limits.torque.map(f),
-                },
-                friction: Friction {
-                    viscous: f(j.friction.viscous),
-                    coulomb_positive: f(j.friction.coulomb_positive),
-                    coulomb_negative: f(j.friction.coulomb_negative),
-                    load: j.friction.load.map(|l| LoadFriction {
-                        coefficient: f(l.coefficient),
-                        shaft_diameter: f(l.shaft_diameter),
-                    }),
-                },
-            }
-        }),
-        links: core::array::from_fn(|i| {
-            let l = &spec.links[i];
-            MassProperties {
-                mass: f(l.mass),
-                com: a3(l.com),
-                inertia: l.inertia.map(a3),
-            }
-        }),
-        actuators: core::array::from_fn(|i| {
-            let a = &spec.actuators[i];
-            let mut out = Actuator::<T>::direct();
-            out.gear_ratio = f(a.gear_ratio);
-            out.efficiency = f(a.efficiency);
-            for r in a.rotors.iter() {
-                let _ = out.rotors.push(RotorElement {
-                    carrier: r.carrier,
-                    ratio: f(r.ratio),
-                    axis: a3(r.axis),
-                    axial_inertia: f(r.axial_inertia),
-                    transverse_inertia: f(r.transverse_inertia),
-                    mass: f(r.mass),
-                    position: a3(r.position),
-                    count: r.count,
-                });
-            }
-            for p in a.parts.iter() {
-                let _ = out.parts.push(RigidPart {
-                    carrier: p.carrier,
-                    mass: f(p.mass),
-                    position: a3(p.position),
-                    axis: a3(p.axis),
-                    axial_inertia: f(p.axial_inertia),
-                    transverse_inertia: f(p.transverse_inertia),
-                });
-            }
-            out
-        }),
-        gravity: a3(spec.gravity),
-        payload: spec.payload.map(|p| Payload {
-            mass: f(p.mass),
-            radius: f(p.radius),
-            position: a3(p.position),
-        }),
-    }
+    spec.cast()
 }
 
 /// `max_i |a_i − b_i|`.

@@ -67,6 +67,39 @@ impl<T: Real> Actuator<T> {
         self.rotors.push(r)
     }
 
+    /// Every number converted to `U` (rounded for `f32`).
+    pub fn cast<U: Real>(&self) -> Actuator<U> {
+        let c = |x: T| U::from_f64(x.to_f64());
+        let c3 = |a: [T; 3]| a.map(c);
+        let mut out = Actuator::direct();
+        out.gear_ratio = c(self.gear_ratio);
+        out.efficiency = c(self.efficiency);
+        // Same capacities on both sides: the pushes cannot fail.
+        for r in self.rotors.iter() {
+            let _ = out.rotors.push(RotorElement {
+                carrier: r.carrier,
+                ratio: c(r.ratio),
+                axis: c3(r.axis),
+                axial_inertia: c(r.axial_inertia),
+                transverse_inertia: c(r.transverse_inertia),
+                mass: c(r.mass),
+                position: c3(r.position),
+                count: r.count,
+            });
+        }
+        for p in self.parts.iter() {
+            let _ = out.parts.push(RigidPart {
+                carrier: p.carrier,
+                mass: c(p.mass),
+                position: c3(p.position),
+                axis: c3(p.axis),
+                axial_inertia: c(p.axial_inertia),
+                transverse_inertia: c(p.transverse_inertia),
+            });
+        }
+        out
+    }
+
     pub(crate) fn validate(&self, joint: usize, n_links: usize) -> Result<(), ModelError> {
         let part = Part::Actuator(joint);
         if !self.gear_ratio.is_finite() || !self.efficiency.is_finite() {

@@ -200,3 +200,98 @@ pub struct RobotSpec<T, const N: usize> {
     /// A payload on the last link, if any.
     pub payload: Option<Payload<T>>,
 }
+
+// Conversions between scalar types: the firmware runs the `f32` instance of
+// the model the `f64` plant (or a robot file) describes.
+
+fn cast3<T: Real, U: Real>(a: [T; 3]) -> [U; 3] {
+    a.map(|x| U::from_f64(x.to_f64()))
+}
+
+impl<T: Real> Payload<T> {
+    /// Every number converted to `U` (rounded for `f32`).
+    pub fn cast<U: Real>(&self) -> Payload<U> {
+        Payload {
+            mass: U::from_f64(self.mass.to_f64()),
+            radius: U::from_f64(self.radius.to_f64()),
+            position: cast3(self.position),
+        }
+    }
+}
+
+impl<T: Real> JointSpec<T> {
+    /// Every number converted to `U` (rounded for `f32`).
+    pub fn cast<U: Real>(&self) -> JointSpec<U> {
+        let c = |x: T| U::from_f64(x.to_f64());
+        let geometry = match self.geometry {
+            Geometry::Dh { a, alpha, d, theta } => Geometry::Dh {
+                a: c(a),
+                alpha: c(alpha),
+                d: c(d),
+                theta: c(theta),
+            },
+            Geometry::ModifiedDh { a, alpha, d, theta } => Geometry::ModifiedDh {
+                a: c(a),
+                alpha: c(alpha),
+                d: c(d),
+                theta: c(theta),
+            },
+            Geometry::Origin { xyz, rpy, axis } => Geometry::Origin {
+                xyz: cast3(xyz),
+                rpy: cast3(rpy),
+                axis: cast3(axis),
+            },
+        };
+        let l = &self.limits;
+        let f = &self.friction;
+        JointSpec {
+            kind: self.kind,
+            geometry,
+            limits: Limits {
+                position: l.position.map(|r| Range {
+                    min: c(r.min),
+                    max: c(r.max),
+                }),
+                velocity: l.velocity.map(c),
+                torque: l.torque.map(c),
+            },
+            friction: Friction {
+                viscous: c(f.viscous),
+                coulomb_positive: c(f.coulomb_positive),
+                coulomb_negative: c(f.coulomb_negative),
+                load: f.load.map(|l| crate::friction::LoadFriction {
+                    coefficient: c(l.coefficient),
+                    shaft_diameter: c(l.shaft_diameter),
+                }),
+            },
+        }
+    }
+}
+
+impl<T: Real, const N: usize> RobotSpec<T, N> {
+    /// Every number converted to `U` (rounded for `f32`): e.g. the `f32`
+    /// firmware model of an `f64` robot file.
+    ///
+    /// ```
+    /// let spec = gearbot_core::presets::puma560_spec::<f64>();
+    /// let firmware = gearbot_core::Model::<f32, 6>::new(&spec.cast()).unwrap();
+    /// assert_eq!(firmware.gear_ratios()[1], 107.815_f32);
+    /// ```
+    pub fn cast<U: Real>(&self) -> RobotSpec<U, N> {
+        let c = |x: T| U::from_f64(x.to_f64());
+        RobotSpec {
+            joints: core::array::from_fn(|j| self.joints[j].cast()),
+            links: core::array::from_fn(|i| {
+                let l = &self.links[i];
+                MassProperties {
+                    mass: c(l.mass),
+                    com: cast3(l.com),
+                    inertia: l.inertia.map(cast3),
+                }
+            }),
+            actuators: core::array::from_fn(|j| self.actuators[j].cast()),
+            gravity: cast3(self.gravity),
+            payload: self.payload.map(|p| p.cast()),
+        }
+    }
+}
