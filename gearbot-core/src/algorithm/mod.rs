@@ -52,28 +52,17 @@ pub(crate) fn place_joints_factored<T: Real, const N: usize>(
     }
 }
 
-/// Places every joint frame in its parent for configuration `q`: one
-/// sin/cos pair per revolute joint; the constant part was folded when the
-/// model was built.
+/// [`place_joints_factored`], plus each rotation as a full matrix in
+/// `data.rot` for the algorithms that compose frames (energy, kinematics).
 #[inline]
 pub(crate) fn place_joints<T: Real, const N: usize>(
     model: &Model<T, N>,
     data: &mut Data<T, N>,
     q: &[T; N],
 ) {
+    place_joints_factored(model, data, q);
     for i in 0..N {
-        let b = &model.bodies[i];
-        let pre = &b.parent_x_joint;
-        match b.kind {
-            JointKind::Revolute => {
-                let (s, c) = q[i].sin_cos();
-                data.rot[i] = pre.rot.mul_rot_z(s, c);
-                data.pos[i] = pre.pos;
-            }
-            JointKind::Prismatic => {
-                data.rot[i] = pre.rot;
-                data.pos[i] = pre.pos + pre.rot.col(2).scale(q[i]);
-            }
-        }
+        let r = &data.joint_rot[i];
+        data.rot[i] = r.pre.to_mat3().mul_rot_z(r.s, r.c);
     }
 }
