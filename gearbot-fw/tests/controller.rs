@@ -150,3 +150,55 @@ fn queue_refusal_and_mode_switch() {
     let s = ctl.step(&mut sensors, &mut drives, 0);
     assert_eq!(s.tau, [0.0, 0.0]);
 }
+
+/// A payload told to the controller changes the holding torque by exactly
+/// the model's gravity torque of the payload, from the next step; a bad
+/// payload is refused and the old one stays.
+#[test]
+fn set_payload_takes_effect_next_step() {
+    use gearbot_core::model::Payload;
+    let q = [0.1, 0.5, -0.4, 0.2, 0.3, -0.1];
+    let payload = Payload {
+        mass: 2.0,
+        radius: 0.05,
+        position: [0.0, 0.0, 0.1],
+    };
+    let mut with_payload = puma560::<f32>().unwrap();
+    with_payload.set_payload(Some(payload)).unwrap();
+    let g_loaded = *gravity_torques(&with_payload, &mut Data::new(), &q);
+    let model = puma560::<f32>().unwrap();
+    let g_bare = *gravity_torques(&model, &mut Data::new(), &q);
+    let mut ctl: Controller<6> =
+        Controller::new(ControllerConfig::computed_torque(model, 1e-3, 40.0)).unwrap();
+    let mut sensors = q.map(Fixed);
+    let mut drives = [Sink::default(); 6];
+    ctl.arm().unwrap();
+    let hold = |ctl: &mut Controller<6>, sensors: &mut [Fixed; 6], drives: &mut [Sink; 6]| {
+        let mut s = ctl.step(sensors, drives, 0);
+        for _ in 0..5 {
+            s = ctl.step(sensors, drives, 0);
+        }
+        s.tau
+    };
+    let close = |a: &[f32; 6], b: &[f32; 6]| {
+        a.iter()
+            .zip(b)
+            .all(|(x, y)| (x - y).abs() < 1e-3 * y.abs().max(1.0))
+    };
+    assert!(close(&hold(&mut ctl, &mut sensors, &mut drives), &g_bare));
+    ctl.set_payload(Some(payload)).unwrap();
+    let loaded = hold(&mut ctl, &mut sensors, &mut drives);
+    assert!(close(&loaded, &g_loaded), "{loaded:?} vs {g_loaded:?}");
+    assert!(
+        (loaded[1] - g_bare[1]).abs() > 1.0,
+        "the payload must matter"
+    );
+    let bad = Payload {
+        mass: f32::NAN,
+        ..payload
+    };
+    assert!(ctl.set_payload(Some(bad)).is_err());
+    assert_eq!(ctl.model().payload(), Some(payload));
+    ctl.set_payload(None).unwrap();
+    assert!(close(&hold(&mut ctl, &mut sensors, &mut drives), &g_bare));
+}

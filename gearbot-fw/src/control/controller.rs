@@ -11,8 +11,8 @@ use crate::supervisor::{
 use crate::telemetry::{Overflow, Sample, Telemetry};
 use crate::trajectory::{JointMove, PushError, Reference, SegmentQueue};
 use gearbot_core::algorithm::{gravity_torques, inverse_dynamics};
-use gearbot_core::model::JointKind;
-use gearbot_core::{CoulombModel, Data, Model};
+use gearbot_core::model::{JointKind, Payload};
+use gearbot_core::{CoulombModel, Data, Model, ModelError};
 
 /// Everything a [`Controller`] needs, validated by [`Controller::new`].
 #[derive(Clone, Debug)]
@@ -330,6 +330,19 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
     /// The model.
     pub fn model(&self) -> &Model<f32, N> {
         &self.model
+    }
+
+    /// Tells the model about a payload on the last link (a part picked up,
+    /// a tool changed), or its removal with `None`, from the next step on:
+    /// the computed torques then include its weight and inertia. O(1); safe
+    /// to call between steps (e.g. from a lower-priority command handler
+    /// that shares the controller with the timer interrupt).
+    ///
+    /// # Errors
+    /// The model's refusal (non-finite numbers, negative mass or radius);
+    /// the previous payload stays in force.
+    pub fn set_payload(&mut self, payload: Option<Payload<f32>>) -> Result<(), ModelError> {
+        self.model.set_payload(payload)
     }
 
     /// The last measured (or coasted) joint states.
