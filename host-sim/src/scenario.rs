@@ -437,12 +437,17 @@ pub struct EventSpec {
     /// End, s (disturbances and faults; default: to the end of the run).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub until: Option<f64>,
-    /// A new payload on the last link (the firmware's model is not told).
+    /// A new payload on the last link of the simulated arm.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub payload: Option<PayloadFile>,
     /// Remove the payload.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub remove_payload: bool,
+    /// With `payload` / `remove_payload`: also tell the firmware
+    /// (`Controller::set_payload`), as a gripper's command handler would;
+    /// by default its model keeps the old payload.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub tell_firmware: bool,
     /// Extra joint torque on the plant, N·m (N), while active.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub disturbance: Option<PerJoint>,

@@ -556,17 +556,23 @@ fn run_n<const N: usize>(
             let e = ev.get_ref();
             if !fired[i] && t + 1e-12 >= e.at {
                 fired[i] = true;
-                if let Some(p) = &e.payload {
+                let new_payload = match (&e.payload, e.remove_payload) {
+                    (Some(p), _) => Some(Some(Payload {
+                        mass: p.mass,
+                        radius: p.radius,
+                        position: p.position,
+                    })),
+                    (None, true) => Some(None),
+                    (None, false) => None,
+                };
+                if let Some(p) = new_payload {
                     plant
-                        .set_payload(Some(Payload {
-                            mass: p.mass,
-                            radius: p.radius,
-                            position: p.position,
-                        }))
+                        .set_payload(p)
                         .map_err(|e| anyhow!("payload event: {e}"))?;
-                }
-                if e.remove_payload {
-                    plant.set_payload(None).map_err(|e| anyhow!("{e}"))?;
+                    if e.tell_firmware {
+                        ctrl.set_payload(p.map(|p| p.cast()))
+                            .map_err(|e| anyhow!("payload event (firmware): {e}"))?;
+                    }
                 }
                 if let Some(d) = &e.disturbance {
                     active.disturbance = (0..N).map(|j| d.get(j)).collect();

@@ -371,3 +371,21 @@ fn robot_file_scenario_tracks() {
         assert!(j.peak_error < 2e-3, "{}", s.text());
     }
 }
+
+#[test]
+fn payload_told_to_the_firmware_keeps_tracking_tight() {
+    let told = run("payload_told");
+    assert!(
+        told.summary.first_fault.is_none(),
+        "{}",
+        told.summary.text()
+    );
+    let untold = run("payload_change");
+    for j in 0..2 {
+        // With the payload in its model, computed torque tracks as without
+        // one (the default's bound), and far better than when not told.
+        let after = peak_error(&told, j, 0.4, 1.5);
+        assert!(after < 2e-3, "joint {j}: {after}");
+        assert!(after < 0.5 * peak_error(&untold, j, 0.4, 1.5));
+    }
+}
