@@ -76,6 +76,17 @@ pub fn kinetic_energy<T: Real, const N: usize>(
 /// Potential energy in the gravity field, J: `V = −Σ m_i g · p_ci`, with
 /// `p_ci` the base-frame centre of mass of augmented link `i`. Zero at the
 /// base origin.
+///
+/// # Examples
+/// ```
+/// use gearbot_core::{presets, Data};
+/// let model = presets::planar_2r::<f64>(3).unwrap();
+/// let mut data = Data::new();
+/// let mut v = |q| gearbot_core::algorithm::potential_energy(&model, &mut data, &q);
+/// // Raising the stretched arm from horizontal to vertical lifts both centres of mass.
+/// let (up, flat) = (v([core::f64::consts::FRAC_PI_2, 0.0]), v([0.0, 0.0]));
+/// assert!(up > flat + 100.0);
+/// ```
 pub fn potential_energy<T: Real, const N: usize>(
     model: &Model<T, N>,
     data: &mut Data<T, N>,

@@ -269,7 +269,16 @@ pub(crate) fn add_friction<T: Real, const N: usize>(
     }
 }
 
-/// Gravity torques `g(q)`: [`rnea`] at rest (rotor terms vanish).
+/// Gravity torques `g(q)`: [`rnea`] at rest (rotor terms vanish), N·m.
+///
+/// # Examples
+/// ```
+/// use gearbot_core::{presets, Data};
+/// let model = presets::puma560::<f64>().unwrap();
+/// let g = *gearbot_core::algorithm::gravity_torques(&model, &mut Data::new(), &[0.0; 6]);
+/// // The zero pose holds the upper arm horizontal: joint 2 carries it.
+/// assert!(g[1] > 30.0 && g[0].abs() < 1e-9);
+/// ```
 pub fn gravity_torques<'d, T: Real, const N: usize>(
     model: &Model<T, N>,
     data: &'d mut Data<T, N>,
@@ -280,6 +289,19 @@ pub fn gravity_torques<'d, T: Real, const N: usize>(
 
 /// Nonlinear effects `b = C(q, qd) qd + g(q)` (Coriolis, centrifugal,
 /// rotor gyroscopic and gravity terms, no friction): [`rnea`] with `qdd = 0`.
+///
+/// # Examples
+/// ```
+/// use gearbot_core::{presets, Data};
+/// use gearbot_core::algorithm::{gravity_torques, nonlinear_effects};
+/// let model = presets::planar_2r::<f64>(3).unwrap();
+/// let mut data = Data::new();
+/// let q = [0.2, 0.9];
+/// let g = *gravity_torques(&model, &mut data, &q);
+/// let b = *nonlinear_effects(&model, &mut data, &q, &[2.0, 0.0]);
+/// // Spinning the shoulder flings the forearm outwards: a centrifugal torque at the elbow.
+/// assert!((b[1] - g[1]).abs() > 1.0);
+/// ```
 #[doc(alias = "nle")]
 pub fn nonlinear_effects<'d, T: Real, const N: usize>(
     model: &Model<T, N>,
@@ -294,6 +316,16 @@ pub fn nonlinear_effects<'d, T: Real, const N: usize>(
 /// speeds `qd`: `tau / (k η)` while the motor drives the load
 /// (`tau · qd ≥ 0`), `tau η / k` while the load back-drives it (PHYSICS.md
 /// §3, power balance), with `k` the gear ratio and `η` the efficiency.
+///
+/// # Examples
+/// ```
+/// use gearbot_core::{presets, Data};
+/// let model = presets::puma560::<f64>().unwrap();
+/// let tau = [10.0, 20.0, 5.0, 1.0, 1.0, 0.5];
+/// let m = gearbot_core::algorithm::motor_torques(&model, &tau, &[1.0; 6]);
+/// // Joint 2's 107.8:1 gear (efficiency 1 in the preset): 20 N·m at the joint is 0.19 N·m at the motor.
+/// assert!((m[1] - 20.0 / 107.815).abs() < 1e-12);
+/// ```
 pub fn motor_torques<T: Real, const N: usize>(
     model: &Model<T, N>,
     tau: &[T; N],
