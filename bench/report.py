@@ -45,6 +45,8 @@ def tau_line(path):
 
 
 med = criterion_medians()
+if not med:
+    raise SystemExit("no criterion results under target/criterion: run the benches first")
 p1, p2 = pinocchio("pinocchio-1.txt"), pinocchio("pinocchio-2.txt")
 pin_mean = {k: (p1[k] + p2[k]) / 2 for k in p1}
 tp, tg = tau_line("pinocchio-1.txt"), tau_line("gearbot-armature.txt")
@@ -74,8 +76,13 @@ w("Pinocchio's model is the diagonal-only approximation (motor inertia as the")
 w("`armature` `Jm G²`, no friction), gearbot computes the full rotor model")
 w("(Chen's gyroscopic and off-diagonal terms, motors on links 2 and 3) plus")
 w("friction — more work per call. Same model otherwise: gearbot with every")
-w(f"rotor moved to the base reproduces Pinocchio's RNEA torques to a relative")
-w(f"{tau_err:.1e} (`cargo run --release -p gearbot-bench --example armature_tau`).")
+agreement = "in every printed digit (12)" if tau_err == 0 else f"to a relative {tau_err:.1e}"
+w("rotor moved to the base reproduces Pinocchio's RNEA torques")
+w(f"{agreement} (`cargo run --release -p gearbot-bench --example armature_tau`")
+w("against the harness's `rnea_tau` line).")
+w()
+w("Pinocchio side: `bench/pinocchio/puma_bench.cpp`, built by `scripts/bench.sh` with")
+w("`g++ -O3 -DNDEBUG -march=native`, run before and after the criterion benches.")
 w()
 w("| Pinocchio (f64) | run 1, ns | run 2, ns |")
 w("|---|---:|---:|")

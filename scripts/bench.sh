@@ -26,7 +26,7 @@ fi
 echo "==> building the Pinocchio harness (header-only, -O3; takes a minute or two)"
 harness=$out/puma_bench
 if [ ! -x "$harness" ] || [ bench/pinocchio/puma_bench.cpp -nt "$harness" ]; then
-    g++ -O3 -DNDEBUG -march=native -std=c++17 \
+    g++ -O3 -DNDEBUG -march=native -std=c++17 -w \
         -DBOOST_MPL_LIMIT_LIST_SIZE=30 -DBOOST_MPL_LIMIT_VECTOR_SIZE=30 \
         -DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS -DBOOST_FUSION_INVOKE_MAX_ARITY=12 \
         -I"$prefix/include" -I"$prefix/include/eigen3" \
@@ -38,7 +38,11 @@ echo "==> checking that both sides model the same PUMA 560"
 cargo run -q --release -p gearbot-bench --example armature_tau > "$out/gearbot-armature.txt"
 
 echo "==> criterion (host), between two Pinocchio runs"
-cargo bench -q -p gearbot-bench --bench dynamics -- --noplot 2>&1 | tee "$out/criterion.txt" | grep -E "time:" | head -n 200 || true
+# Only this run's results go into the report.
+rm -rf target/criterion
+cargo bench -q -p gearbot-bench --benches -- --noplot > "$out/criterion.txt" 2>&1 ||
+    { tail -n 20 "$out/criterion.txt"; echo "bench.sh: criterion failed" >&2; exit 1; }
+grep -E "^[a-z_0-9/]+ *time:|^ +time:" "$out/criterion.txt" | head -n 60 || true
 "$harness" 2>/dev/null > "$out/pinocchio-2.txt"
 
 if [ "$host_only" = 0 ]; then
