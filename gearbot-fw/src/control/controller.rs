@@ -371,9 +371,10 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
     /// path. Cost: one inverse-dynamics call (computed torque) or one gravity
     /// call (gravity PD), plus O(N). Measured on the emulated Cortex-M4F
     /// (`scripts/target.sh qemu`, libm trig, mean over a closed-loop move,
-    /// the demo's mock SPI/counter/PWM included): planar 2R 1 749
-    /// instructions, of which 440 are inverse dynamics; PUMA 560 6 280, of
-    /// which 2 651 are inverse dynamics and about 730 the mock peripherals.
+    /// the demo's mock SPI/counter/PWM included): planar 2R 1 723
+    /// instructions, of which 440 are inverse dynamics; PUMA 560 6 260, of
+    /// which 2 650 are inverse dynamics and about 730 the mock peripherals
+    /// (`ci/expected/qemu-icount.txt` holds the current figures).
     pub fn step<S, A>(
         &mut self,
         sensors: &mut [S; N],
