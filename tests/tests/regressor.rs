@@ -182,3 +182,96 @@ fn f32_regressor_agrees_with_f64() {
         );
     }
 }
+
+/// `payload_regressor` against two inverse-dynamics calls: the model with a
+/// random payload minus the model without it is `m ·` the column
+/// (`≤ 1e-12 · (1 + max|τ|)` in f64), on presets and random models (any
+/// payload the model already carries does not change the column).
+fn payload_column_matches<const N: usize>(name: &str, spec: &RobotSpec<f64, N>, rng: &mut Rng) {
+    use gearbot_core::algorithm::{payload_regressor, rnea};
+    use gearbot_core::model::Payload;
+    let mut model = Model::new(spec).unwrap();
+    let mut data = Data::new();
+    for _ in 0..10 {
+        let (q, qd, qdd) = random_state(rng, &kinds(spec));
+        let p = Payload {
+            mass: rng.log_range(0.1, 20.0),
+            radius: rng.range(0.0, 0.1),
+            position: rng.array(-0.3, 0.3),
+        };
+        model.set_payload(None).unwrap();
+        let without = *rnea(&model, &mut data, &q, &qd, &qdd);
+        let col = payload_regressor(&model, &mut data, &q, &qd, &qdd, &p);
+        assert_eq!(data.tau, without, "{name}: data.tau is rnea's");
+        model.set_payload(Some(p)).unwrap();
+        let with = *rnea(&model, &mut data, &q, &qd, &qdd);
+        let col_loaded = payload_regressor(&model, &mut data, &q, &qd, &qdd, &p);
+        let predicted: [f64; N] = core::array::from_fn(|j| without[j] + p.mass * col[j]);
+        let err = max_abs_diff(&predicted, &with);
+        assert!(
+            err <= 1e-12 * (1.0 + max_abs(&with)),
+            "{name}: τ(0) + m·column {predicted:?} vs τ(m) {with:?} (err {err:e})"
+        );
+        assert!(max_abs_diff(&col, &col_loaded) <= 1e-12 * (1.0 + max_abs(&col)));
+    }
+}
+
+#[test]
+fn payload_column_is_the_mass_derivative_of_inverse_dynamics() {
+    let mut rng = Rng::new(512);
+    payload_column_matches("planar", &presets::planar_2r_spec(3).unwrap(), &mut rng);
+    payload_column_matches("puma560", &presets::puma560_spec(), &mut rng);
+    payload_column_matches("gantry", &presets::gantry_spec(), &mut rng);
+    payload_column_matches("arm7", &presets::arm7_spec(), &mut rng);
+    let opt = Options {
+        friction: true,
+        payload: 0.5,
+        ..Options::default()
+    };
+    for m in 0..scaled(10) {
+        let robot = random_robot::<4>(&mut rng, opt);
+        payload_column_matches(&format!("random 4-joint #{m}"), &robot.spec, &mut rng);
+    }
+}
+
+/// `Model::set_friction` gives the model the friction a model built with it
+/// has (inverse dynamics agree exactly), and refuses what `Model::new`
+/// refuses, leaving the model as it was.
+#[test]
+fn set_friction_equals_building_with_it() {
+    use gearbot_core::friction::{Friction, LoadFriction};
+    let spec = presets::planar_2r_spec::<f64>(3).unwrap();
+    let mut changed = spec.clone();
+    let f = Friction {
+        viscous: 0.7,
+        coulomb_positive: 1.5,
+        coulomb_negative: 1.2,
+        load: Some(LoadFriction {
+            coefficient: 0.01,
+            shaft_diameter: 0.02,
+        }),
+    };
+    changed.joints[1].friction = f;
+    let built = Model::new(&changed).unwrap();
+    let mut set = Model::new(&spec).unwrap();
+    set.set_friction(1, f).unwrap();
+    let mut data = Data::new();
+    let (q, qd, qdd) = ([0.2, -0.5], [0.4, -1.1], [1.0, 2.0]);
+    let a = *inverse_dynamics(&built, &mut data, &q, &qd, &qdd, CoulombModel::Exact);
+    let b = *inverse_dynamics(&set, &mut data, &q, &qd, &qdd, CoulombModel::Exact);
+    assert_eq!(a, b);
+    let before = set.clone();
+    let bad = Friction { viscous: -1.0, ..f };
+    assert!(set.set_friction(0, bad).is_err());
+    assert!(set
+        .set_friction(
+            0,
+            Friction {
+                viscous: f64::NAN,
+                ..f
+            }
+        )
+        .is_err());
+    assert!(set.set_friction(2, f).is_err());
+    assert_eq!(set, before);
+}

@@ -17,8 +17,8 @@ pub(crate) use forward::cholesky_in_place;
 pub use forward::{forward_dynamics, DynamicsError};
 pub use kinematics::{link_pose, tip_jacobian, tip_position};
 pub use regressor::{
-    regressor, Parameter, Parameters, Regressor, FRICTION_PARAMETERS, LINK_PARAMETERS,
-    SPIN_PARAMETERS,
+    payload_regressor, regressor, Parameter, Parameters, Regressor, FRICTION_PARAMETERS,
+    LINK_PARAMETERS, SPIN_PARAMETERS,
 };
 pub use rnea::{gravity_torques, inverse_dynamics, motor_torques, nonlinear_effects, rnea};
 

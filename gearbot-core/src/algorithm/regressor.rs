@@ -359,3 +359,65 @@ fn friction_columns<T: Real, const N: usize>(
         out[j] = [qd[j], pos, neg, load];
     }
 }
+
+/// The regressor column of a payload's mass: `∂τ/∂m` for a solid sphere of
+/// `payload.radius` at `payload.position` (last link's frame, m), with
+/// `τ = rnea(q, qd, qdd)` linear in that mass (PHYSICS.md §5, §7).
+///
+/// It is the last link's 10 columns of [`regressor`] weighted by the
+/// sphere's parameters per kilogram (`1`, `c`, `0.4 r² E + |c|² E − c cᵀ`,
+/// `c` its centre in the joint frame), computed without them: one [`rnea`]
+/// for the kinematics, then the unit-mass wrench
+/// `f = dv + dw × c + w × (w × c)`, `n = I₁ dw + w × I₁ w + c × dv`
+/// carried back to the base. The mass given in `payload` is not used.
+///
+/// After the call `data.tau` holds [`rnea`]'s torques of `model` as it is
+/// (its own payload, if any, included; no friction), so a caller that needs
+/// both pays for one recursion. Cost: one [`rnea`] plus `N` wrench
+/// transforms; no allocation.
+///
+/// # Examples
+/// ```
+/// use gearbot_core::{presets, Data};
+/// use gearbot_core::algorithm::{payload_regressor, rnea};
+/// use gearbot_core::model::Payload;
+/// let mut model = presets::planar_2r::<f64>(3).unwrap();
+/// let mut data = Data::new();
+/// let (q, qd, qdd) = ([0.3, -0.4], [1.0, 0.5], [2.0, -1.0]);
+/// let p = Payload { mass: 2.5, radius: 0.05, position: [0.0; 3] };
+/// let col = payload_regressor(&model, &mut data, &q, &qd, &qdd, &p);
+/// let without = data.tau;
+/// model.set_payload(Some(p)).unwrap();
+/// let with = *rnea(&model, &mut data, &q, &qd, &qdd);
+/// for j in 0..2 {
+///     assert!((with[j] - without[j] - 2.5 * col[j]).abs() < 1e-9);
+/// }
+/// ```
+pub fn payload_regressor<T: Real, const N: usize>(
+    model: &Model<T, N>,
+    data: &mut Data<T, N>,
+    q: &[T; N],
+    qd: &[T; N],
+    qdd: &[T; N],
+    payload: &crate::model::Payload<T>,
+) -> [T; N] {
+    rnea(model, data, q, qd, qdd);
+    let mut out = [T::ZERO; N];
+    let Some(last) = N.checked_sub(1) else {
+        return out;
+    };
+    let (w, dw, dv) = (data.w[last], data.dw[last], data.dv[last]);
+    let c = model.joint_x_link[last].apply(Vec3::from_array(payload.position));
+    let sphere = T::from_f64(0.4) * payload.radius * payload.radius;
+    let i_unit = crate::spatial::Sym3::scalar(sphere) + crate::spatial::Sym3::steiner(T::ONE, c);
+    let unit = Wrench {
+        f: dv + dw.cross(c) + w.cross(w.cross(c)),
+        n: i_unit.mul_vec(dw) + w.cross(i_unit.mul_vec(w)) + c.cross(dv),
+    };
+    carry_back(model, data, last, unit, |row, t| {
+        if let Some(o) = out.get_mut(row) {
+            *o = t;
+        }
+    });
+    out
+}

@@ -252,6 +252,24 @@ impl<T: Real, const N: usize> Model<T, N> {
         Ok(())
     }
 
+    /// Replaces joint `joint`'s friction (a re-estimated coefficient, a
+    /// worn gearbox) without rebuilding the model: O(N).
+    ///
+    /// # Errors
+    /// [`ModelError::NonFinite`] or [`ModelError::InvalidLimits`] (a
+    /// negative coefficient) for `Part::Joint(joint)`, as [`Model::new`]
+    /// refuses them; [`ModelError::InvalidLimits`] for a joint out of range.
+    /// The model is unchanged then.
+    pub fn set_friction(&mut self, joint: usize, friction: Friction<T>) -> Result<(), ModelError> {
+        friction.validate(joint)?;
+        let Some(f) = self.friction.get_mut(joint) else {
+            return Err(ModelError::InvalidLimits(Part::Joint(joint)));
+        };
+        *f = friction;
+        self.has_load_friction = self.friction.iter().any(|f| f.load.is_some());
+        Ok(())
+    }
+
     fn check_mass_matrix(&self) -> Result<(), ModelError> {
         let mut data = Data::<T, N>::new();
         crate::algorithm::crba(self, &mut data, &[T::ZERO; N]);
