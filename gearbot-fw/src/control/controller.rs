@@ -1033,3 +1033,22 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
         }
     }
 }
+
+/// The online estimator's way into the model (see
+/// [`OnlineEstimator`](super::OnlineEstimator)); kept apart from the step.
+impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
+    /// Replaces joint `joint`'s friction in the model from the next step on
+    /// (a re-estimated coefficient): the computed torques then compensate
+    /// it. O(N); safe to call between steps.
+    ///
+    /// # Errors
+    /// The model's refusal (non-finite or negative numbers, a joint out of
+    /// range); the previous friction stays in force.
+    pub fn set_friction(
+        &mut self,
+        joint: usize,
+        friction: gearbot_core::Friction<f32>,
+    ) -> Result<(), ModelError> {
+        self.model.set_friction(joint, friction)
+    }
+}

@@ -2,7 +2,9 @@
 
 mod commissioning;
 mod controller;
+mod estimator;
 mod modes;
+mod rls;
 mod stop;
 
 pub use commissioning::{CommissioningError, Polarity, PolarityCheck};
@@ -10,4 +12,9 @@ pub use controller::{
     CommandError, ConfigError, Controller, ControllerConfig, MoveError, SafetyState, StepStatus,
     DEFAULT_FRICTION_SPEED_SCALE,
 };
+pub use estimator::{
+    OnlineConfig, OnlineConfigError, OnlineEstimate, OnlineEstimator, OnlineMode, OnlineStatus,
+    ParameterScale,
+};
 pub use modes::{ComputedTorqueGains, ControlMode, PdGains};
+pub use rls::{Rls, RowOutcome};
