@@ -268,6 +268,86 @@ pub struct ControlSpec {
     /// estimate from the commanded acceleration.
     #[serde(default = "d_true")]
     pub disturbance_compensation: bool,
+    /// The firmware's online estimator of payload mass and joint friction
+    /// (`[control.online]`; default: none, the firmware as without it).
+    /// In-process firmware only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub online: Option<OnlineSpec>,
+}
+
+/// `[control.online]`: gearbot-fw's `OnlineEstimator` after every step
+/// (see its docs). Bounds and priors in SI units; unset fields take
+/// `OnlineConfig::adapt`'s defaults.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OnlineSpec {
+    /// `adapt` (default: the model follows the estimate) or `observe`.
+    #[serde(default)]
+    pub mode: OnlineModeSpec,
+    /// Radius of the payload sphere, m (≥ 0).
+    #[serde(default)]
+    pub payload_radius: f64,
+    /// Its centre in the last link's frame, m.
+    #[serde(default)]
+    pub payload_position: [f64; 3],
+    /// Largest payload the estimate may reach, kg (≥ 0).
+    pub max_payload: f64,
+    /// Largest viscous friction, N·m·s/rad (≥ 0).
+    pub max_viscous: f64,
+    /// Largest Coulomb friction, N·m (≥ 0).
+    pub max_coulomb: f64,
+    /// Forgetting factor per control period, in (0, 1].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub forgetting: Option<f64>,
+    /// Rows of joints slower than this are skipped, rad/s (≥ 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub min_speed: Option<f64>,
+    /// The estimator's signal filter, rad/s (> 0, ≤ 0.5 × control rate).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub filter_bandwidth: Option<f64>,
+}
+
+/// What the online estimator does with its estimate.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum OnlineModeSpec {
+    /// The controller's payload and friction follow the estimate.
+    #[default]
+    Adapt,
+    /// Estimate only.
+    Observe,
+}
+
+impl OnlineSpec {
+    /// The firmware's configuration.
+    pub fn config(&self) -> gearbot_fw::control::OnlineConfig {
+        use gearbot_fw::control::{OnlineConfig, OnlineMode, ParameterScale};
+        let payload = gearbot_core::model::Payload {
+            mass: 0.0,
+            radius: self.payload_radius as f32,
+            position: self.payload_position.map(|x| x as f32),
+        };
+        let upper = ParameterScale {
+            mass: self.max_payload as f32,
+            viscous: self.max_viscous as f32,
+            coulomb: self.max_coulomb as f32,
+        };
+        let mut c = OnlineConfig::adapt(payload, upper);
+        c.mode = match self.mode {
+            OnlineModeSpec::Adapt => OnlineMode::Adapt,
+            OnlineModeSpec::Observe => OnlineMode::Observe,
+        };
+        if let Some(f) = self.forgetting {
+            c.forgetting = f as f32;
+        }
+        if let Some(v) = self.min_speed {
+            c.min_speed = v as f32;
+        }
+        if let Some(w) = self.filter_bandwidth {
+            c.filter_bandwidth = w as f32;
+        }
+        c
+    }
 }
 
 /// The controller's state estimator.
@@ -341,6 +421,21 @@ pub struct SimSpec {
     /// Compliant gearboxes (`[sim.gearbox]`; default: rigid).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gearbox: Option<GearboxSpec>,
+    /// The plant's joint friction instead of the robot's (`[sim.friction]`;
+    /// a worn gearbox the firmware's model does not know). Default: the
+    /// robot's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub friction: Option<PlantFrictionSpec>,
+}
+
+/// `[sim.friction]`: per joint (one value for all, or one per joint).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlantFrictionSpec {
+    /// Viscous coefficient, N·m·s/rad (N·s/m) (≥ 0).
+    pub viscous: PerJoint,
+    /// Coulomb friction, both directions, N·m (N) (≥ 0).
+    pub coulomb: PerJoint,
 }
 
 /// Gearbox backlash and torsional compliance of the simulated arm, per
@@ -1010,6 +1105,23 @@ impl Scenario {
             }
             g.check_values().map_err(&whole)?;
         }
+        if let Some(f) = &mut s.sim.friction {
+            f.viscous.check(n, "sim.friction.viscous").map_err(&whole)?;
+            f.coulomb.check(n, "sim.friction.coulomb").map_err(&whole)?;
+            f.viscous = f.viscous.expand(n);
+            f.coulomb = f.coulomb.expand(n);
+            let bad = f
+                .viscous
+                .0
+                .iter()
+                .chain(&f.coulomb.0)
+                .find(|v| !(**v >= 0.0 && v.is_finite()));
+            if let Some(v) = bad {
+                return Err(whole(format!(
+                    "[sim.friction]: {v} must be finite and >= 0"
+                )));
+            }
+        }
         let duration = s.sim.duration.unwrap_or(end_time + 0.5);
         s.sim.duration = Some(duration);
         check_settings(&s, path, text)?;
@@ -1142,6 +1254,33 @@ fn check_settings(s: &Scenario, path: &Path, text: &str) -> Result<(), FileError
                     format!("gains must be >= 0, found {v}"),
                 ));
             }
+        }
+    }
+    if let Some(o) = &c.online {
+        let f = o.config();
+        let section = "control.online";
+        nonneg(section, "payload_radius", o.payload_radius, "m")?;
+        nonneg(section, "max_payload", o.max_payload, "kg")?;
+        nonneg(section, "max_viscous", o.max_viscous, "N m s/rad")?;
+        nonneg(section, "max_coulomb", o.max_coulomb, "N m")?;
+        nonneg(section, "min_speed", f64::from(f.min_speed), "rad/s")?;
+        if !(f.forgetting > 0.0 && f.forgetting <= 1.0) {
+            return Err(err(
+                section,
+                "forgetting",
+                format!("must be in (0, 1], found {}", f.forgetting),
+            ));
+        }
+        let w = f64::from(f.filter_bandwidth);
+        if !(w > 0.0 && w <= 0.5 * c.rate_hz) {
+            return Err(err(
+                section,
+                "filter_bandwidth",
+                format!(
+                    "must be in (0, {}] rad/s (half the control rate), found {w}",
+                    0.5 * c.rate_hz
+                ),
+            ));
         }
     }
     positive(

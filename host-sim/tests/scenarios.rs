@@ -394,3 +394,75 @@ fn payload_told_to_the_firmware_keeps_tracking_tight() {
         assert!(after < 0.5 * peak_error(&untold, j, 0.4, 1.5));
     }
 }
+
+/// RMS of joint `j`'s true tracking error over the rows with `t` in `[from, to]`.
+fn rms_error(out: &RunOutput, j: usize, from: f64, to: f64) -> f64 {
+    let t = out.log.column("t").unwrap();
+    let e = out.log.column(&format!("error{}", j + 1)).unwrap();
+    let picked: Vec<f64> = t
+        .iter()
+        .zip(&e)
+        .filter(|(t, _)| **t >= from && **t <= to)
+        .map(|(_, e)| e * e)
+        .collect();
+    (picked.iter().sum::<f64>() / picked.len() as f64).sqrt()
+}
+
+/// `online_payload`: a 5 kg payload and joint friction (viscous 1.5 / 0.8
+/// N·m·s/rad, Coulomb 3.0 / 1.5 N·m) the firmware was not told, AS5047P
+/// encoders behind the model observer, back-and-forth moves for 10.5 s.
+/// With the online estimator on, from 7 s on every estimate (sampled each
+/// 10 ms) is within 2 % of the payload mass and 15 % of each friction
+/// coefficient (measured: ≤ 0.2 % and ≤ 14 %, the worst Coulomb of joint 2
+/// at 7 s; at 10 s 5.007 kg, viscous 1.55 / 0.88, Coulomb 2.94 / 1.44), and
+/// the RMS tracking error of each joint over the last 3 s is at most half
+/// of that of the same run with the estimator off (measured 0.39 / 0.81
+/// mrad against 4.8 / 12.5 mrad); no fault trips either way.
+#[test]
+fn online_estimator_finds_the_payload_and_friction() {
+    let r = scenario::load(Some(&file("online_payload"))).unwrap_or_else(|e| panic!("{e}"));
+    let on = sim::run(&r, false).unwrap();
+    let mut r_off = r.clone();
+    r_off.scenario.control.online = None;
+    let off = sim::run(&r_off, false).unwrap();
+    assert!(off.online.is_empty());
+    let last = on.online.last().unwrap();
+    println!("final estimate {last:?}");
+    for s in on.online.iter().step_by(100) {
+        println!(
+            "{:.2} {:.3} {:.3?} {:.3?}",
+            s.t, s.payload_mass, s.viscous, s.coulomb
+        );
+    }
+    let (mass, viscous, coulomb) = (5.0, [1.5, 0.8], [3.0, 1.5]);
+    for s in on.online.iter().filter(|s| s.t >= 7.0) {
+        assert!((s.payload_mass - mass).abs() <= 0.02 * mass, "{s:?}");
+        for j in 0..2 {
+            assert!(
+                (s.viscous[j] - viscous[j]).abs() <= 0.15 * viscous[j],
+                "{s:?}"
+            );
+            assert!(
+                (s.coulomb[j] - coulomb[j]).abs() <= 0.15 * coulomb[j],
+                "{s:?}"
+            );
+        }
+    }
+    for out in [&on, &off] {
+        assert_eq!(
+            out.summary.final_state,
+            SafetyState::Running,
+            "{}",
+            out.summary.text()
+        );
+        assert!(out.summary.faults.is_empty(), "{}", out.summary.text());
+    }
+    for j in 0..2 {
+        let (e_on, e_off) = (rms_error(&on, j, 7.5, 10.5), rms_error(&off, j, 7.5, 10.5));
+        println!(
+            "joint {}: rms error on {e_on:.2e} rad, off {e_off:.2e} rad",
+            j + 1
+        );
+        assert!(e_on <= 0.5 * e_off, "joint {}: {e_on} vs {e_off}", j + 1);
+    }
+}

@@ -161,3 +161,27 @@ pub fn gb_cp_set_payload_6r(
 ) -> Result<(), gearbot_core::ModelError> {
     ctl.set_payload(p)
 }
+
+use gearbot_fw::control::{OnlineEstimator, OnlineStatus};
+
+/// [`OnlineEstimator::update`] after a 2R step, a checked root.
+#[no_mangle]
+#[inline(never)]
+pub fn gb_cp_online_update_2r(
+    est: &mut OnlineEstimator<2, 5>,
+    ctl: &mut Controller<2>,
+    tau: &[f32; 2],
+) -> OnlineStatus {
+    est.update(ctl, tau)
+}
+
+/// [`OnlineEstimator::update`] after a 6-joint step, a checked root.
+#[no_mangle]
+#[inline(never)]
+pub fn gb_cp_online_update_6r(
+    est: &mut OnlineEstimator<6, 13>,
+    ctl: &mut Controller<6>,
+    tau: &[f32; 6],
+) -> OnlineStatus {
+    est.update(ctl, tau)
+}

@@ -26,6 +26,7 @@ use embedded_hal::spi::SpiDevice;
 use gearbot_core::algorithm::tip_position;
 use gearbot_core::spatial::Vec3;
 use gearbot_core::{presets, Data, Model};
+use gearbot_fw::control::{OnlineConfig, OnlineEstimator, OnlineStatus, ParameterScale};
 use gearbot_fw::drivers::MotorConfig;
 use gearbot_fw::hal::Counter;
 use gearbot_fw::hal::JointState;
@@ -80,6 +81,9 @@ struct Run {
     step_max: u32,
     /// Stack peak of one step, bytes.
     step_stack: usize,
+    /// Instructions of one online-estimator update: the worst case, and
+    /// the mean per period with the default decimation.
+    online_update: (u32, u32),
 }
 
 #[entry]
@@ -328,11 +332,17 @@ fn planar_2r_demo() -> Option<Run> {
     let step_stack = stack::peak(|| {
         black_box(cp::gb_cp_step_2r(&mut ctl, &mut sensors, &mut drivers, 0));
     });
+    // After the run: the estimator adapts the model it is given.
+    let online_update = (
+        online_update_count::<2, 5>(&mut ctl, cp::gb_cp_online_update_2r, true),
+        online_update_count::<2, 5>(&mut ctl, cp::gb_cp_online_update_2r, false),
+    );
     Some(Run {
         ok,
         step_mean: meter.mean(),
         step_max: meter.max as u32,
         step_stack,
+        online_update,
     })
 }
 
@@ -476,11 +486,17 @@ fn puma560_demo() -> Option<Run> {
     let step_stack = stack::peak(|| {
         black_box(cp::gb_cp_step_6r(&mut ctl, &mut sensors, &mut drivers, 0));
     });
+    // After the run: the estimator adapts the model it is given.
+    let online_update = (
+        online_update_count::<6, 13>(&mut ctl, cp::gb_cp_online_update_6r, true),
+        online_update_count::<6, 13>(&mut ctl, cp::gb_cp_online_update_6r, false),
+    );
     Some(Run {
         ok,
         step_mean: meter.mean(),
         step_max: meter.max as u32,
         step_stack,
+        online_update,
     })
 }
 
@@ -529,6 +545,57 @@ fn model_observer_counts(arm: &Model<f32, 2>, puma: &Model<f32, 6>) {
     }
 }
 
+/// An online-estimator update's signature, as its checked root has it.
+type OnlineUpdate<const N: usize, const P: usize> =
+    fn(&mut OnlineEstimator<N, P>, &mut Controller<N>, &[f32; N]) -> OnlineStatus;
+
+/// Executed instructions of one [`OnlineEstimator::update`] of the running
+/// controller `ctl`, every joint's row used (no minimum speed). `worst`:
+/// rows and a model change in every call; otherwise the mean per period
+/// with the default decimation (rows every 4th period, the model changed
+/// every 10th). 0 if the rows were not used.
+fn online_update_count<const N: usize, const P: usize>(
+    ctl: &mut Controller<N>,
+    update: OnlineUpdate<N, P>,
+    worst: bool,
+) -> u32 {
+    let payload = gearbot_core::model::Payload {
+        mass: 0.0,
+        radius: 0.05,
+        position: [0.0; 3],
+    };
+    let upper = ParameterScale {
+        mass: 10.0,
+        viscous: 5.0,
+        coulomb: 5.0,
+    };
+    let mut config = OnlineConfig::adapt(payload, upper);
+    config.min_speed = 0.0;
+    if worst {
+        config.apply_every = 1;
+        config.decimation = 1;
+    }
+    let Ok(mut est) = OnlineEstimator::<N, P>::new(config, ctl) else {
+        return 0;
+    };
+    // Past the filters' settling (67 periods at 150 rad/s, 1 kHz).
+    // Every update with rows must use all N of them.
+    let (mut all_rows, mut partial, mut applied) = (false, false, false);
+    for k in 0..200 {
+        let status: OnlineStatus = update(&mut est, ctl, &[1.0 + k as f32 * 1e-3; N]);
+        let used = usize::from(status.rows_used);
+        all_rows |= used == N;
+        partial |= used != 0 && used != N;
+        applied |= status.applied;
+    }
+    if !all_rows || partial || !applied {
+        return 0;
+    }
+    icount::per_call(REPS, |k| {
+        black_box(update(&mut est, ctl, &[2.0 + k as f32 * 1e-3; N]));
+    })
+}
+
 /// Calls per measurement window.
 const REPS: u32 = 32;
 /// Joint speeds and accelerations of the counted calls.
@@ -563,6 +630,21 @@ fn measurements(r2: &Run, r6: &Run) {
     // The model-based state observer's share of a step (all joints: the
     // estimate, the disturbance compensation and the model's acceleration).
     model_observer_counts(&arm, &puma);
+    for (n, r) in [(2, r2), (6, r6)] {
+        let (worst, mean) = r.online_update;
+        hprintln!(
+            "@icount {} part online_estimator_update_{} {}",
+            TRIG,
+            n,
+            worst
+        );
+        hprintln!(
+            "@icount {} part online_estimator_period_mean_{} {}",
+            TRIG,
+            n,
+            mean
+        );
+    }
     calibration_count();
     ram_figures();
     hprintln!("@stack {} planar_2r control_step {}", TRIG, r2.step_stack);

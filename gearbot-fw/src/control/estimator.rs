@@ -42,7 +42,7 @@ pub struct OnlineConfig {
     pub mode: OnlineMode,
     /// The payload's shape and place (its `mass` is ignored): a solid sphere
     /// of `radius` m at `position` m in the last link's frame. Only its
-    /// mass is estimated (see the module docs for why not its centre).
+    /// mass is estimated (see [`OnlineEstimator`] for why not its centre).
     pub payload: Payload<f32>,
     /// Upper bounds of the estimates (lower bounds are 0): the most payload
     /// and friction the arm is rated for. The controller's model never
@@ -74,12 +74,17 @@ pub struct OnlineConfig {
     pub ramp_time: f32,
     /// Model changes are applied every this many periods (≥ 1).
     pub apply_every: u16,
+    /// The rows enter the least squares every this many periods (≥ 1; the
+    /// filters run every period): the least squares' `O(N P²)` work is then
+    /// spread, its cost per period divided by this. The forgetting per
+    /// period stays `forgetting`.
+    pub decimation: u16,
 }
 
 impl OnlineConfig {
     /// Adapting, with the given payload geometry and bounds; a 2 s memory at
-    /// 1 kHz, 0.1 rad/s minimum speed, a 150 rad/s filter, a 1 s ramp
-    /// applied every 10 periods, residuals clipped at the friction bound
+    /// 1 kHz, 0.1 rad/s minimum speed, a 150 rad/s filter, rows every 4th
+    /// period, a 1 s ramp applied every 10 periods, residuals clipped at the friction bound
     /// plus the weight of the largest payload at 1 m, the prior's standard
     /// deviations half the bounds.
     pub fn adapt(payload: Payload<f32>, upper: ParameterScale) -> Self {
@@ -98,6 +103,7 @@ impl OnlineConfig {
             max_residual: upper.coulomb + 10.0 * upper.mass,
             ramp_time: 1.0,
             apply_every: 10,
+            decimation: 4,
         }
     }
 }
@@ -191,8 +197,10 @@ struct Signals<const N: usize> {
 /// friction from the controller's own measurements, by recursive least
 /// squares with forgetting ([`Rls`](super::Rls)), and (in
 /// [`OnlineMode::Adapt`]) feeds them to the controller's model. `P` must be
-/// `1 + 2 N` (mass; then viscous and Coulomb per joint): a compile-time
-/// check, as Rust cannot yet write `1 + 2 N` in a type.
+/// `1 + 2 N` (mass; then viscous and Coulomb per joint; Rust cannot yet
+/// write `1 + 2 N` in a type): [`new`](Self::new) checks it. A run-time
+/// check rather than a compile-time one, so that code generic over `N` can
+/// pick `P` by matching on `N`.
 ///
 /// Call [`update`](Self::update) after each [`Controller::step`] with the
 /// torque it applied. Per step: the measured speed is differenced into an
@@ -210,11 +218,13 @@ struct Signals<const N: usize> {
 /// row only through products with accelerations and gravity that differ
 /// from the mass's by the arm's posture, so they are separable only with
 /// rich wrist motion, which a task rarely has (the offline `host-sim
-/// identify` estimates them from an excitation run).
+/// identify` estimates them from an excitation run). Friction is written
+/// back as viscous plus symmetric Coulomb; a load-dependent term the model
+/// had is replaced (the Coulomb estimate absorbs it at the loads seen).
 ///
 /// Cost on the emulated Cortex-M4F: see `ci/expected/qemu-icount.txt`
-/// (`online_estimator_update`): one Newton–Euler pass plus `N` rows of
-/// `P² + 3P` multiply-adds.
+/// (`online_estimator_update_2`, `_6`): one Newton–Euler pass plus `N`
+/// rows of about `P² + 3P` multiply-adds.
 #[derive(Clone, Debug)]
 pub struct OnlineEstimator<const N: usize, const P: usize> {
     config: OnlineConfig,
@@ -227,23 +237,27 @@ pub struct OnlineEstimator<const N: usize, const P: usize> {
     applied: [f32; P],
     /// Steps until the next model change.
     apply_countdown: u16,
+    /// Steps until the next rows.
+    row_countdown: u16,
+    /// `forgetting^decimation`: the forgetting of one update.
+    forgetting_per_update: f32,
 }
 
 impl<const N: usize, const P: usize> OnlineEstimator<N, P> {
-    const PARAMETER_COUNT_IS_1_PLUS_2N: () = assert!(P == 1 + 2 * N, "P must be 1 + 2 N");
-
     /// Starts from the controller's model: its payload's mass (0 without
     /// one) and each joint's viscous and mean Coulomb friction, clamped to
     /// the bounds.
     ///
     /// # Errors
+    /// [`OnlineConfigError::ParameterCount`] unless `P = 1 + 2 N`;
     /// [`OnlineConfigError::Field`] naming a field out of its range.
     pub fn new<const Q: usize, const L: usize>(
         config: OnlineConfig,
         controller: &Controller<N, Q, L>,
     ) -> Result<Self, OnlineConfigError> {
-        #[allow(clippy::let_unit_value)]
-        let () = Self::PARAMETER_COUNT_IS_1_PLUS_2N;
+        if P != 1 + 2 * N {
+            return Err(OnlineConfigError::ParameterCount);
+        }
         validate(&config)?;
         let period = controller.period();
         let wt = config.filter_bandwidth * period;
@@ -305,6 +319,8 @@ impl<const N: usize, const P: usize> OnlineEstimator<N, P> {
             settle_steps: (10.0 / wt) as u32,
             applied: theta,
             apply_countdown: config.apply_every,
+            row_countdown: 1,
+            forgetting_per_update: power(config.forgetting, config.decimation),
         })
     }
 
@@ -360,7 +376,11 @@ impl<const N: usize, const P: usize> OnlineEstimator<N, P> {
         else {
             return status;
         };
-        self.estimate_from(controller, (&qf, &qdf, &qddf, &tauf), &mut status);
+        self.row_countdown = self.row_countdown.saturating_sub(1);
+        if self.row_countdown == 0 {
+            self.row_countdown = self.config.decimation;
+            self.estimate_from(controller, (&qf, &qdf, &qddf, &tauf), &mut status);
+        }
         if self.config.mode == OnlineMode::Adapt {
             status.applied = self.apply(controller);
         }
@@ -449,7 +469,7 @@ impl<const N: usize, const P: usize> OnlineEstimator<N, P> {
             }
             let y = t - (rigid - model_mass * y_m);
             if !forgotten {
-                self.rls.forget(self.config.forgetting);
+                self.rls.forget(self.forgetting_per_update);
                 forgotten = true;
             }
             match self.rls.update(&phi, y, self.config.max_residual) {
@@ -545,6 +565,7 @@ fn validate(c: &OnlineConfig) -> Result<(), OnlineConfigError> {
         (positive(c.max_residual), "max_residual"),
         (positive(c.ramp_time), "ramp_time"),
         (c.apply_every >= 1, "apply_every"),
+        (c.decimation >= 1, "decimation"),
     ];
     for (ok, field) in checks {
         if !ok {
@@ -552,6 +573,11 @@ fn validate(c: &OnlineConfig) -> Result<(), OnlineConfigError> {
         }
     }
     Ok(())
+}
+
+/// `x^n` by repeated multiplication (no `powi` in `core`).
+fn power(x: f32, n: u16) -> f32 {
+    (0..n).fold(1.0, |p, _| p * x)
 }
 
 fn all_finite<const N: usize>(x: &[f32; N]) -> bool {

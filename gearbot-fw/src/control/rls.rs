@@ -6,8 +6,8 @@
 /// Söderström 1983, §2.6; Åström & Wittenmark, *Adaptive Control* §2.2).
 ///
 /// Per accepted row: `g = Pφ`, `s = 1 + φᵀg`, `θ ← θ + g e / s` with the
-/// residual `e = y − φᵀθ` clipped to a bound, `P ← P − g gᵀ / s` (only the
-/// upper triangle computed, then mirrored: `P` stays exactly symmetric).
+/// residual `e = y − φᵀθ` clipped to a bound, `P ← P − g gᵀ / s` (computed so
+/// that `P` stays exactly symmetric).
 /// [`forget`](Self::forget) divides `P` by `λ` once per time step.
 ///
 /// Bounded: `trace P` never exceeds the initial covariance's trace (a
@@ -21,8 +21,9 @@
 /// it holds the regularised least-squares solution
 /// `θ = (P₀⁻¹ + Σ φ_k φ_kᵀ)⁻¹ (P₀⁻¹ θ₀ + Σ φ_k y_k)` (tested against it).
 ///
-/// Cost per row: `P² + 3P` multiply-adds (upper triangle `P(P+1)/2`), one
-/// division; no allocation, no panic path.
+/// Cost per row: `P²` multiply-adds for the downdate, `P` per nonzero of
+/// `φ` for `Pφ`, `O(P)` more, one division; [`forget`](Self::forget) `P²`
+/// multiplications. No allocation, no panic path.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Rls<const P: usize> {
     theta: [f32; P],
@@ -136,9 +137,15 @@ impl<const P: usize> Rls<P> {
         if nan != 0.0 || !y.is_finite() {
             return RowOutcome::NonFinite;
         }
+        // g = P φ = Σ_l φ_l P[l] (P symmetric), over the rows with φ_l ≠ 0:
+        // the estimator's rows have three nonzeros, so this is 3P, not P².
         let mut g = [0.0f32; P];
-        for (gk, row) in g.iter_mut().zip(self.cov.iter()) {
-            *gk = dot(row, phi);
+        for (row, &p) in self.cov.iter().zip(phi.iter()) {
+            if p != 0.0 {
+                for (gk, c) in g.iter_mut().zip(row.iter()) {
+                    *gk += c * p;
+                }
+            }
         }
         let s = 1.0 + dot(phi, &g);
         if !(s.is_finite() && s >= 1.0) {
@@ -170,48 +177,34 @@ impl<const P: usize> Rls<P> {
             }
         }
         self.downdate(&g, inv_s);
-        if !self.covariance_is_sane() {
+        if !self.diagonal_is_positive() {
             self.theta = before;
             self.reset_covariance();
             return RowOutcome::CovarianceReset;
         }
-        self.bound_trace();
+        // A downdate only lowers the trace: no bound to apply here.
         RowOutcome::Used
     }
 
-    /// `P ← P − g gᵀ / s` on the upper triangle, mirrored.
+    /// `P ← P − g gᵀ / s`. Entry `(k, l)` is `c − (g_k g_l) / s` and entry
+    /// `(l, k)` the same expression (`g_k g_l = g_l g_k` exactly in IEEE
+    /// arithmetic), so a symmetric `P` stays exactly symmetric.
     fn downdate(&mut self, g: &[f32; P], inv_s: f32) {
-        for k in 0..P {
-            let Some(&gk) = g.get(k) else { return };
-            for l in k..P {
-                let (Some(&gl), Some(c)) = (g.get(l), self.cov.get(k).and_then(|r| r.get(l)))
-                else {
-                    continue;
-                };
-                let v = c - gk * gl * inv_s;
-                if let Some(x) = self.cov.get_mut(k).and_then(|r| r.get_mut(l)) {
-                    *x = v;
-                }
-                if let Some(x) = self.cov.get_mut(l).and_then(|r| r.get_mut(k)) {
-                    *x = v;
-                }
+        for (row, gk) in self.cov.iter_mut().zip(g.iter()) {
+            for (c, gl) in row.iter_mut().zip(g.iter()) {
+                *c -= gk * gl * inv_s;
             }
         }
     }
 
-    /// Every diagonal entry finite and > 0 (and so every entry finite, for
-    /// a symmetric positive semidefinite matrix whose off-diagonals are
-    /// bounded by the diagonal).
-    fn covariance_is_sane(&self) -> bool {
+    /// Every diagonal entry finite and > 0. With `g` finite (checked
+    /// through `s`) every off-diagonal entry is finite too, and for a
+    /// positive semidefinite `P` bounded by the diagonal.
+    fn diagonal_is_positive(&self) -> bool {
         let mut ok = true;
         for (k, row) in self.cov.iter().enumerate() {
             let d = row.get(k).copied().unwrap_or(f32::NAN);
             ok &= d.is_finite() && d > 0.0;
-            let mut nan = 0.0f32;
-            for c in row {
-                nan += c * 0.0;
-            }
-            ok &= nan == 0.0;
         }
         ok
     }

@@ -12,6 +12,7 @@
 //! `gearbot_pil::firmware`, so they differ only in where the code runs.
 
 use super::board::{Board, JointPeripherals};
+use super::online::Online;
 use crate::hw::{SimAs5047p, SimCounter, SimDelay, SimInput, SimPin, SimPwm};
 use crate::scenario::{EstimatorKind, ModeSpec, ObserverOutput, Scenario, SensorKind};
 use anyhow::{anyhow, bail, Result};
@@ -21,7 +22,7 @@ use embedded_hal::pwm::SetDutyCycle;
 use embedded_hal::spi::{Operation, SpiDevice};
 use gearbot_core::model::Payload;
 use gearbot_core::Model;
-use gearbot_fw::control::MoveError;
+use gearbot_fw::control::{MoveError, OnlineConfig, OnlineEstimate};
 use gearbot_fw::hal::{Counter, JointState};
 use gearbot_fw::sensing::ModelObserverConfig;
 use gearbot_fw::supervisor::{Fault, FaultSet};
@@ -69,6 +70,9 @@ pub struct Report<const N: usize> {
     pub saturated: [bool; N],
     /// Executed instructions of the step (emulated MCU only).
     pub instructions: Option<u32>,
+    /// The online estimator's estimate after the step (in-process firmware
+    /// with `[control.online]` only).
+    pub online: Option<OnlineEstimate<N>>,
 }
 
 /// A firmware in the loop.
@@ -184,6 +188,8 @@ pub struct InProcess<const N: usize> {
     drivers: [SimDrive; N],
     /// The previous step's duration, ticks.
     previous_ticks: u32,
+    /// The online estimator, updated after every step.
+    online: Option<Box<dyn Online<N>>>,
 }
 
 impl<const N: usize> InProcess<N> {
@@ -216,7 +222,17 @@ impl<const N: usize> InProcess<N> {
             sensors,
             drivers,
             previous_ticks: 1,
+            online: None,
         })
+    }
+
+    /// Runs gearbot-fw's online estimator after every step from now on.
+    ///
+    /// # Errors
+    /// The estimator refuses `config` (the field it names).
+    pub fn enable_online(&mut self, config: OnlineConfig) -> Result<()> {
+        self.online = Some(super::online::estimator(config, &self.ctrl)?);
+        Ok(())
     }
 }
 
@@ -246,6 +262,10 @@ impl<const N: usize> Firmware<N> for InProcess<N> {
             .ctrl
             .step(&mut self.sensors, &mut self.drivers, self.previous_ticks);
         self.previous_ticks = news.duration_ticks;
+        let mut online = self.online.as_deref_mut();
+        if let Some(o) = &mut online {
+            o.update(&mut self.ctrl, &status.tau);
+        }
         let measured = *self.ctrl.measured();
         let running = matches!(status.state, SafetyState::Running | SafetyState::Stopping);
         let saturated = core::array::from_fn(|j| {
@@ -266,6 +286,7 @@ impl<const N: usize> Firmware<N> for InProcess<N> {
             measured,
             saturated,
             instructions: None,
+            online: online.map(|o| o.estimate()),
         })
     }
 }
@@ -432,6 +453,7 @@ impl<const N: usize> Firmware<N> for Emulated<N> {
             }),
             saturated: done.joints.map(|j| j.saturated),
             instructions: Some(done.instructions),
+            online: None,
         })
     }
 }

@@ -13,11 +13,13 @@ mod drives;
 mod events;
 mod firmware;
 mod log;
+mod online;
 mod summary;
 
 pub use board::{Board, Handle, JointPeripherals};
 pub use firmware::{Emulated, Firmware, InProcess, News, Report};
 pub use log::{Log, Row, JOINT_COLUMNS};
+pub use online::Online;
 pub use summary::{JointSummary, Summary};
 
 use crate::convert::spec_f32;
@@ -47,6 +49,22 @@ pub struct RunOutput {
     pub summary: Summary,
     /// Joint count.
     pub joints: usize,
+    /// The online estimator's estimate every 10 control periods (empty
+    /// without `[control.online]`).
+    pub online: Vec<OnlineSample>,
+}
+
+/// The online estimator's estimate at one time.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OnlineSample {
+    /// Time, s.
+    pub t: f64,
+    /// Payload mass, kg.
+    pub payload_mass: f64,
+    /// Viscous friction per joint, N·m·s/rad (N·s/m).
+    pub viscous: Vec<f64>,
+    /// Coulomb friction per joint, N·m (N).
+    pub coulomb: Vec<f64>,
 }
 
 /// State codes in the log's `state` column.
@@ -134,8 +152,9 @@ fn run_n<const N: usize>(
 ) -> Result<RunOutput> {
     let sc: &Scenario = &r.scenario;
     let q0: [f64; N] = core::array::from_fn(|j| r.q0[j]);
+    let plant_spec = plant_spec(sc, spec);
     let mut plant = Plant::new(
-        spec,
+        &plant_spec,
         q0,
         CoulombModel::Smooth {
             velocity_scale: sc.sim.coulomb_velocity_scale,
@@ -175,7 +194,13 @@ fn run_n<const N: usize>(
     match backend {
         Backend::InProcess => {
             let mut fw = InProcess::new(model32, &setup, wired.peripherals)?;
+            if let Some(o) = &sc.control.online {
+                fw.enable_online(o.config())?;
+            }
             closed_loop(rig, r, &mut fw, steps, progress, false)
+        }
+        Backend::Emulated(_) if sc.control.online.is_some() => {
+            anyhow::bail!("[control.online]: the online estimator runs with the in-process firmware only (the emulated image does not carry it)")
         }
         Backend::Emulated(elf) => {
             let hash = crate::pil::image::robot_hash(spec);
@@ -185,6 +210,25 @@ fn run_n<const N: usize>(
             Ok(out)
         }
     }
+}
+
+/// The robot the plant simulates: the scenario's robot, with
+/// `[sim.friction]`'s joint friction when given (the firmware keeps the
+/// robot's).
+fn plant_spec<const N: usize>(sc: &Scenario, spec: &RobotSpec<f64, N>) -> RobotSpec<f64, N> {
+    let mut s = spec.clone();
+    if let Some(f) = &sc.sim.friction {
+        for (j, joint) in s.joints.iter_mut().enumerate() {
+            let c = f.coulomb.get(j);
+            joint.friction = gearbot_core::Friction {
+                viscous: f.viscous.get(j),
+                coulomb_positive: c,
+                coulomb_negative: c,
+                load: None,
+            };
+        }
+    }
+    s
 }
 
 /// The scenario's references, as the host hands them to the firmware: moves
@@ -310,6 +354,7 @@ fn closed_loop<const N: usize>(
     let start = Instant::now();
     let mut final_state = SafetyState::Running;
     let mut faults = gearbot_fw::supervisor::FaultSet::default();
+    let mut online = Vec::new();
     for k in 0..steps {
         let t = k as f64 * rig.ctrl_dt;
         let payload = events.advance(t, &mut rig.mech.plant, &rig.board)?;
@@ -347,6 +392,14 @@ fn closed_loop<const N: usize>(
             total_kinetic: row.t_total,
         });
         log.push(&row);
+        if let Some(e) = report.online.filter(|_| k % 10 == 0) {
+            online.push(OnlineSample {
+                t,
+                payload_mass: f64::from(e.payload_mass),
+                viscous: e.viscous.iter().map(|&x| f64::from(x)).collect(),
+                coulomb: e.coulomb.iter().map(|&x| f64::from(x)).collect(),
+            });
+        }
         tally.electrical += drives::advance_period(
             sc,
             &events.active,
@@ -390,6 +443,7 @@ fn closed_loop<const N: usize>(
         log,
         summary,
         joints: N,
+        online,
     })
 }
 

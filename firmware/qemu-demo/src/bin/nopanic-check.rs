@@ -31,6 +31,10 @@ pub struct Inputs {
     move6: gearbot_fw::trajectory::JointMove<6>,
     ref6: gearbot_fw::trajectory::Reference<6>,
     payload: Option<gearbot_core::model::Payload<f32>>,
+    online2: gearbot_fw::control::OnlineEstimator<2, 5>,
+    online6: gearbot_fw::control::OnlineEstimator<6, 13>,
+    tau2: [f32; 2],
+    tau6: [f32; 6],
 }
 
 #[no_mangle]
@@ -78,5 +82,15 @@ fn main() -> ! {
         let _ = core::hint::black_box(cp::gb_cp_stream_setpoint_6r(&mut x.ctl6, x.ref6));
         let _ = core::hint::black_box(cp::gb_cp_reset_6r(&mut x.ctl6));
         let _ = core::hint::black_box(cp::gb_cp_set_payload_6r(&mut x.ctl6, x.payload));
+        core::hint::black_box(cp::gb_cp_online_update_2r(
+            &mut x.online2,
+            &mut x.ctl2,
+            &x.tau2,
+        ));
+        core::hint::black_box(cp::gb_cp_online_update_6r(
+            &mut x.online6,
+            &mut x.ctl6,
+            &x.tau6,
+        ));
     }
 }
