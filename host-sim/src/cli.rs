@@ -277,6 +277,10 @@ where
                 r.scenario.output = Some(o);
             }
             let progress = std::io::stderr().is_terminal();
+            if pil && r.scenario.control.online.is_some() {
+                // Before building an image for nothing.
+                bail!("[control.online]: the online estimator runs with the in-process firmware only (drop --pil)");
+            }
             let run = if pil {
                 crate::pil::run(&r, progress, image.as_deref(), compare)
             } else {

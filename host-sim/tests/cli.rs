@@ -294,3 +294,21 @@ fn bad_scenarios_are_rejected_with_their_line() {
         "nothing written for a refused scenario"
     );
 }
+
+/// `[control.online]` runs with the in-process firmware only: `--pil`
+/// refuses it before building an image, naming the section; a bad field
+/// is refused with its name.
+#[test]
+fn online_estimator_is_in_process_only_and_checked() {
+    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/online_payload.toml");
+    let e = cli(&["run", file, "--pil"]).unwrap_err().to_string();
+    assert!(e.contains("[control.online]") && e.contains("in-process"), "{e}");
+    let text = std::fs::read_to_string(file)
+        .unwrap()
+        .replace("max_coulomb = 10.0", "max_coulomb = 10.0\nforgetting = 1.5");
+    let dir = temp_dir("online_bad");
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, text).unwrap();
+    let e = cli(&["run", bad.to_str().unwrap()]).unwrap_err().to_string();
+    assert!(e.contains("forgetting"), "{e}");
+}
