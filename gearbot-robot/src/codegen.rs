@@ -3,8 +3,11 @@
 //! flashed.
 //!
 //! The module has `pub const N: usize` (the joint count), the spec as
-//! compile-time constants `SPEC_F32` / `SPEC_F64` and
-//! `pub fn spec<T: Real>() -> RobotSpec<T, N>`. The file is read and
+//! compile-time constants `SPEC_F32` / `SPEC_F64`,
+//! `pub fn spec<T: Real>() -> RobotSpec<T, N>`, and the model itself built
+//! at build time: `MODEL_F32` / `MODEL_F64` (constants) and
+//! `pub static MODEL: Model<f32, N>`, which a firmware reads from flash
+//! instead of calling `Model::new` at boot. The file is read and
 //! validated by the same code as host-sim's ([`RobotFile::parse`],
 //! [`RobotFile::to_spec`]): a file host-sim refuses fails the build with the
 //! same `file:line:column: message`.
@@ -16,6 +19,22 @@
 //! [`Real::from_f64`](gearbot_core::Real::from_f64) and `SPEC_F32` with
 //! `as f32` (the same round-to-nearest), so the firmware's `f32` model is
 //! host-sim's `spec_f32` (= [`RobotSpec::cast`]) bit for bit.
+//!
+//! The models are built here, on the host, by gearbot-core's own
+//! [`Model::new`] (in `f32` from `SPEC_F32`), and written out by
+//! [`Model::write_rust_literal`], every number in its shortest round-trip
+//! form: the compiled `MODEL` is `Model::new(&SPEC_F32)` bit for bit
+//! (tested for every preset, robot file and random robots), with no
+//! start-up cost and none of `Model::new`'s trigonometry, square roots or
+//! validation in the image. (Building the model by `const` evaluation
+//! instead would need `Model::new` and everything it calls — trait methods
+//! of [`Real`](gearbot_core::Real), `atan2`, `sin_cos`, the mass-matrix
+//! check — to be `const fn`, which generic trait methods cannot be on
+//! stable Rust.) A model that does not build — a spec valid in `f64`
+//! whose `f32` mass matrix is singular — fails the build instead of the
+//! boot. The host runs gearbot-core's default `f32` trigonometry, so a
+//! target built with its `micromath` feature still gets the accurate
+//! model (its hot loops use micromath as before).
 //!
 //! A build script (see [`build_script`]):
 //!
@@ -31,7 +50,10 @@
 //! mod robot {
 //!     include!(concat!(env!("OUT_DIR"), "/robot.rs"));
 //! }
-//! let model = gearbot_core::Model::new(&robot::SPEC_F32);
+//! // In flash, nothing computed at boot:
+//! let model: &'static gearbot_core::Model<f32, { robot::N }> = &robot::MODEL;
+//! // An owned copy in RAM where one is needed (a controller's config):
+//! let owned = robot::MODEL.clone();
 //! ```
 
 use crate::error::FileError;
@@ -40,7 +62,7 @@ use crate::with_spec;
 use gearbot_core::actuator::{Actuator, Carrier, RigidPart, RotorElement};
 use gearbot_core::friction::Friction;
 use gearbot_core::model::{Geometry, JointKind, JointSpec, Limits, MassProperties, Payload};
-use gearbot_core::RobotSpec;
+use gearbot_core::{Model, RobotSpec};
 use std::collections::BTreeSet;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -62,7 +84,33 @@ const ARRAY_WIDTH: usize = 60;
 pub fn generate(path: &Path, text: &str) -> Result<String, FileError> {
     let file = RobotFile::parse(path, text)?;
     let spec = file.to_spec(&Source { path, text })?;
-    Ok(with_spec!(&spec, s => module(&file, path, s)))
+    with_spec!(&spec, s => {
+        let models = built_models(s).map_err(|e| FileError::whole(path, e))?;
+        Ok(module(&file, path, s, &models))
+    })
+}
+
+/// The `f32` and `f64` models of `spec`, built here on the host by
+/// [`Model::new`] (`f32` from [`RobotSpec::cast`], which is `SPEC_F32`),
+/// as the Rust expressions of [`Model::write_rust_literal`].
+///
+/// # Errors
+/// The message when a model does not build (a spec that validates in
+/// `f64` can still give a singular `f32` mass matrix): the firmware would
+/// have refused it at boot, the build refuses it now.
+fn built_models<const N: usize>(spec: &RobotSpec<f64, N>) -> Result<[String; 2], String> {
+    fn literal<T: gearbot_core::Real, const N: usize>(
+        spec: &RobotSpec<T, N>,
+        what: &str,
+    ) -> Result<String, String> {
+        let model =
+            Model::new(spec).map_err(|e| format!("the {what} model does not build: {e}"))?;
+        let mut text = String::new();
+        // Writing to a String cannot fail.
+        let _ = model.write_rust_literal(&mut text, 0);
+        Ok(text)
+    }
+    Ok([literal(&spec.cast::<f32>(), "f32")?, literal(spec, "f64")?])
 }
 
 /// Reads the robot file at `path` and generates its module.
@@ -254,7 +302,12 @@ fn quote(s: &str) -> String {
 }
 
 /// The whole module text.
-fn module<const N: usize>(file: &RobotFile, path: &Path, spec: &RobotSpec<f64, N>) -> String {
+fn module<const N: usize>(
+    file: &RobotFile,
+    path: &Path,
+    spec: &RobotSpec<f64, N>,
+    [model_f32, model_f64]: &[String; 2],
+) -> String {
     let mut body = Out {
         text: String::new(),
         // Inside `macro_rules! robot_spec { () => { … }; }`.
@@ -315,6 +368,23 @@ pub const SPEC_F64: RobotSpec<f64, N> = {{
     }}
     robot_spec!()
 }};
+
+/// The robot's `f32` model, built at build time: `Model::new(&SPEC_F32)`
+/// ran on the host (gearbot-core's default `f32` trig, micromath or not on
+/// the target) and is written out here bit for bit, every number in its
+/// shortest round-trip form. A firmware uses [`MODEL`], in flash.
+#[rustfmt::skip]
+#[allow(clippy::approx_constant)]
+pub const MODEL_F32: gearbot_core::Model<f32, N> = {model_f32};
+
+/// The robot's `f64` model, built at build time (host-sim's model).
+#[rustfmt::skip]
+#[allow(clippy::approx_constant)]
+pub const MODEL_F64: gearbot_core::Model<f64, N> = {model_f64};
+
+/// The `f32` model in flash: nothing to compute at boot. `MODEL.clone()`
+/// where an owned model is needed (a controller, a plant) copies it to RAM.
+pub static MODEL: gearbot_core::Model<f32, N> = MODEL_F32;
 "#,
         body = body.text,
     );

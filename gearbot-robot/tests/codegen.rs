@@ -9,7 +9,11 @@
 //!   exactly as the file's validated spec, `SPEC_F32` and `spec::<f32>()`
 //!   exactly as host-sim's `spec_f32` (`RobotSpec::cast`);
 //! - inverse dynamics equal to the file's model's to the last bit, in `f64`
-//!   and in `f32`, at seeded random states.
+//!   and in `f32`, at seeded random states;
+//! - the models built at build time (`MODEL_F64`, `MODEL_F32`, the static
+//!   `MODEL`) equal to `Model::new` of the file's spec field by field and
+//!   bit for bit (`{:?}` of every number, the sign of zero included), here
+//!   and in the fixture, and so the same inverse dynamics bits.
 //!
 //! Every module is also rustfmt-clean, and a bad robot file fails the
 //! fixture's build with the same `file:line:column: message` host-sim gives.
@@ -147,6 +151,15 @@ fn expected<const N: usize>(tag: &str, spec: &RobotSpec<f64, N>, seed: u64) -> S
         let bits: Vec<String> = t.iter().map(|x| format!("{:08x}", x.to_bits())).collect();
         let _ = writeln!(s, "{tag} id32 {}", bits.join(" "));
     }
+    // The build-time models: every field as Model::new's here (`{:?}`
+    // tells every bit, the sign of zero included), and so the same
+    // inverse dynamics once more.
+    let _ = writeln!(s, "{tag} model64 {m64:?}");
+    let _ = writeln!(s, "{tag} model32 {m32:?}");
+    let id = format!("{tag} id");
+    for line in s.clone().lines().filter(|l| l.starts_with(&id)) {
+        let _ = writeln!(s, "{}", line.replacen(" id", " literal id", 1));
+    }
     s
 }
 
@@ -184,6 +197,21 @@ fn run_{tag}() {{
         let t = inverse_dynamics(&m32, &mut d32, &c(q), &c(qd), &c(qdd), CoulombModel::Exact);
         let b: Vec<String> = t.iter().map(|x| format!("{{:08x}}", x.to_bits())).collect();
         println!("{tag} id32 {{}}", b.join(" "));
+    }}
+    assert_eq!(format!("{{:?}}", r::MODEL_F64), format!("{{m64:?}}"), "MODEL_F64 != Model::new");
+    assert_eq!(format!("{{:?}}", r::MODEL_F32), format!("{{m32:?}}"), "MODEL_F32 != Model::new");
+    assert_eq!(format!("{{:?}}", r::MODEL), format!("{{m32:?}}"), "MODEL != Model::new");
+    println!("{tag} model64 {{:?}}", r::MODEL_F64);
+    println!("{tag} model32 {{:?}}", r::MODEL);
+    let (m64, m32) = (&r::MODEL_F64, &r::MODEL);
+    for [q, qd, qdd] in states {{
+        let t = inverse_dynamics(m64, &mut d64, &q, &qd, &qdd, CoulombModel::Exact);
+        let b: Vec<String> = t.iter().map(|x| format!("{{:016x}}", x.to_bits())).collect();
+        println!("{tag} literal id64 {{}}", b.join(" "));
+        let c = |a: [f64; r::N]| a.map(|x| x as f32);
+        let t = inverse_dynamics(m32, &mut d32, &c(q), &c(qd), &c(qdd), CoulombModel::Exact);
+        let b: Vec<String> = t.iter().map(|x| format!("{{:08x}}", x.to_bits())).collect();
+        println!("{tag} literal id32 {{}}", b.join(" "));
     }}
 }}
 "#,

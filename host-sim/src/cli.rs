@@ -8,7 +8,7 @@ use crate::scenario::{self, Resolved};
 use crate::sim::{self, RunOutput};
 use crate::tools::{self, FrictionMode, Precision};
 use crate::traj::{planar_2r_move, ElbowKind};
-use crate::write::{is_stdout, write_atomic, write_folder, write_generated};
+use crate::write::{is_stdout, write_folder, write_generated, write_generated_rust};
 use anyhow::{anyhow, bail, Context, Result};
 use clap::{Args, Parser, Subcommand};
 use std::io::IsTerminal;
@@ -190,14 +190,18 @@ pub enum Command {
         force: bool,
     },
     /// Generate the firmware's Rust module of a robot file: `pub const N`,
-    /// `SPEC_F32`/`SPEC_F64` constants and `spec::<T>()` (gearbot-robot's
-    /// codegen, the same a firmware build script runs).
+    /// `SPEC_F32`/`SPEC_F64` constants, `spec::<T>()` and the model built
+    /// at build time (`MODEL`, a static; gearbot-robot's codegen, the same a
+    /// firmware build script runs).
     Codegen {
         /// Robot file (TOML).
         robot: PathBuf,
         /// Output Rust file (default: standard output).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Replace an `--out` file host-sim did not write (or that was edited).
+        #[arg(long)]
+        force: bool,
     },
 }
 
@@ -427,11 +431,11 @@ where
             status(&out, &format!("wrote {}", out.display()));
             Ok(())
         }
-        Command::Codegen { robot, out } => {
+        Command::Codegen { robot, out, force } => {
             let code = gearbot_robot::codegen::generate_file(&robot)?;
             match out {
                 Some(p) => {
-                    write_atomic(&p, code.as_bytes())?;
+                    write_generated_rust(&p, &code, force)?;
                     println!("{} -> {}", robot.display(), p.display());
                 }
                 None => print!("{code}"),

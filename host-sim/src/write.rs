@@ -173,22 +173,35 @@ fn fnv1a(bytes: &[u8]) -> u64 {
     })
 }
 
-const MARK: &str = "# written by host-sim, checksum ";
+/// The marker's text after the comment sign (`#` in TOML, `//` in Rust).
+const MARK: &str = " written by host-sim, checksum ";
 
-/// `body` with its first line marking it as written by this tool.
+/// `body` with its first line, a `#` comment, marking it as written by
+/// this tool.
 pub fn mark_generated(body: &str) -> String {
+    mark_with("#", body)
+}
+
+fn mark_with(comment: &str, body: &str) -> String {
     format!(
-        "{MARK}{:016x} (edit freely: host-sim then refuses to overwrite it without --force)\n{body}",
+        "{comment}{MARK}{:016x} (edit freely: host-sim then refuses to overwrite it without --force)\n{body}",
         fnv1a(body.as_bytes())
     )
 }
 
 /// `true` if `text` is a file [`mark_generated`] made and nobody edited.
 pub fn is_unedited_generated(text: &str) -> bool {
+    is_unedited_with("#", text)
+}
+
+fn is_unedited_with(comment: &str, text: &str) -> bool {
     let Some((first, body)) = text.split_once('\n') else {
         return false;
     };
-    let Some(rest) = first.strip_prefix(MARK) else {
+    let Some(rest) = first
+        .strip_prefix(comment)
+        .and_then(|r| r.strip_prefix(MARK))
+    else {
         return false;
     };
     rest.get(..16)
@@ -203,10 +216,24 @@ pub fn is_unedited_generated(text: &str) -> bool {
 /// # Errors
 /// An existing file that is not ours (the message names `--force`), I/O.
 pub fn write_generated(path: &Path, body: &str, force: bool) -> Result<()> {
+    write_marked(path, "#", body, force)
+}
+
+/// [`write_generated`] for Rust source (`host-sim codegen --out`): the
+/// marker is a `//` comment.
+///
+/// # Errors
+/// As [`write_generated`].
+pub fn write_generated_rust(path: &Path, body: &str, force: bool) -> Result<()> {
+    write_marked(path, "//", body, force)
+}
+
+fn write_marked(path: &Path, comment: &str, body: &str, force: bool) -> Result<()> {
     if !force && !is_stdout(path) {
         let target = resolve_links(path);
         if std::fs::metadata(&target).is_ok_and(|m| m.is_file()) {
-            let ours = std::fs::read_to_string(&target).is_ok_and(|t| is_unedited_generated(&t));
+            let ours =
+                std::fs::read_to_string(&target).is_ok_and(|t| is_unedited_with(comment, &t));
             if !ours {
                 bail!(
                     "{} exists and was not written by host-sim (or was edited since): not overwriting it; pass --force to replace it",
@@ -215,5 +242,5 @@ pub fn write_generated(path: &Path, body: &str, force: bool) -> Result<()> {
             }
         }
     }
-    write_atomic(path, mark_generated(body).as_bytes())
+    write_atomic(path, mark_with(comment, body).as_bytes())
 }

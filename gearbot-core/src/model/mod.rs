@@ -4,10 +4,13 @@
 
 pub mod error;
 mod inertia;
+mod literal;
 mod spec;
 
 pub use error::{ModelError, Part};
 pub use inertia::RigidInertia;
+#[doc(hidden)]
+pub use literal::ModelParts;
 pub use spec::{Geometry, JointKind, JointSpec, Limits, MassProperties, Payload, Range, RobotSpec};
 
 use crate::actuator::{check_unit_axis_pub, MAX_ROTOR_ELEMENTS};
