@@ -357,6 +357,19 @@ cmd_qemu_robot() {
         die "the qemu-robot image for $file does not build (a robot-file error is shown above)"
     local elf log status=0 work
     elf="$(tdir)/$TARGET/release/qemu-robot"
+    # The model is built at build time (the codegen's static MODEL, in
+    # flash): the image holds no Model::new (a symbol of its own, never
+    # inlined) and nothing in it may reach f64 soft-float (the build-time
+    # f64 stays on the host). The run's reporting formats through core::fmt,
+    # whose indirect calls the walk lists rather than forbids here (the
+    # control path's own check, `check`, forbids them).
+    if llvm-nm-22 -C "$elf" | grep -E ' <gearbot_core::model::Model<f(32|64), [0-9]+>>::new$'; then
+        die "qemu-robot: the image builds a model at boot (Model::new above); use the build-time robot::MODEL"
+    fi
+    echo "    no Model::new in the image (the model is the build-time robot::MODEL)"
+    INDIRECT=list scripts/target-callgraph.sh "$elf" '10qemu_robot3run$|qemu_robot18___cortex_m_rt_main$' "$SOFT_DOUBLE" soft-double >/dev/null ||
+        die "qemu-robot: f64 soft-float reachable from its main (see: scripts/target-callgraph.sh $elf qemu_robot3run '$SOFT_DOUBLE')"
+    echo "    no f64 soft-float routine reachable from the image's main"
     work="$root/target/qemu-robot"
     mkdir -p "$work"
     log=$(run_qemu "$elf") || status=$?
@@ -364,14 +377,6 @@ cmd_qemu_robot() {
     printf '%s\n' "$log" | grep -E '^@(icount|stack) ' | sed 's/^@/    /'
     [ $status = 124 ] && die "qemu-robot: QEMU timed out after $QEMU_TIMEOUT s"
     [ $status = 0 ] || die "qemu-robot: the move missed its limits (status $status)"
-    # The model is built at boot from the compile-time f32 spec: nothing in
-    # the image may reach f64 soft-float (the build-time f64 stays on the host).
-    # The run's reporting formats through core::fmt, whose indirect calls
-    # the walk lists rather than forbids here (the control path's own check,
-    # `check`, forbids them).
-    INDIRECT=list scripts/target-callgraph.sh "$elf" '10qemu_robot3run$|qemu_robot18___cortex_m_rt_main$' "$SOFT_DOUBLE" soft-double >/dev/null ||
-        die "qemu-robot: f64 soft-float reachable from its main (see: scripts/target-callgraph.sh $elf qemu_robot3run '$SOFT_DOUBLE')"
-    echo "    no f64 soft-float routine reachable from the image's main (model built from SPEC_F32)"
     robot_same_model "$abs" "$log" "$work"
 }
 

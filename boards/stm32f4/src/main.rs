@@ -414,10 +414,9 @@ fn main() -> ! {
     let gpiob = dp.GPIOB.split(&mut rcc);
     let gpioe = dp.GPIOE.split(&mut rcc);
 
-    // Built from robot.toml at compile time (src/robot.rs).
-    let Ok(model) = gearbot_core::Model::new(&robot::SPEC_F32) else {
-        safe_halt()
-    };
+    // Built from robot.toml at build time (src/robot.rs): read from flash,
+    // nothing computed at boot.
+    let model = robot::MODEL.clone();
     // Motor constants of the drives (example values; measure yours).
     let electrical = MotorConfig {
         gear_ratio: 1.0,

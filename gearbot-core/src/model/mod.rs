@@ -87,6 +87,11 @@ impl<T: Real, const N: usize> Model<T, N> {
     ///
     /// # Errors
     /// A [`ModelError`] naming the joint, link, rotor or stage at fault.
+    // Never inlined (it runs once per model): an image's symbol table then
+    // shows whether it builds a model at boot, which a firmware using the
+    // build-time model (gearbot-robot's codegen, `MODEL`) must not
+    // (`scripts/target.sh qemu --robot` checks).
+    #[inline(never)]
     pub fn new(spec: &RobotSpec<T, N>) -> Result<Self, ModelError> {
         if !spec.gravity.iter().all(|g| g.is_finite()) {
             return Err(ModelError::NonFinite(Part::Gravity));
