@@ -4,10 +4,13 @@
 
 pub mod error;
 mod inertia;
+mod literal;
 mod spec;
 
 pub use error::{ModelError, Part};
 pub use inertia::RigidInertia;
+#[doc(hidden)]
+pub use literal::ModelParts;
 pub use spec::{Geometry, JointKind, JointSpec, Limits, MassProperties, Payload, Range, RobotSpec};
 
 use crate::actuator::{check_unit_axis_pub, MAX_ROTOR_ELEMENTS};
@@ -84,6 +87,11 @@ impl<T: Real, const N: usize> Model<T, N> {
     ///
     /// # Errors
     /// A [`ModelError`] naming the joint, link, rotor or stage at fault.
+    // Never inlined (it runs once per model): an image's symbol table then
+    // shows whether it builds a model at boot, which a firmware using the
+    // build-time model (gearbot-robot's codegen, `MODEL`) must not
+    // (`scripts/target.sh qemu --robot` checks).
+    #[inline(never)]
     pub fn new(spec: &RobotSpec<T, N>) -> Result<Self, ModelError> {
         if !spec.gravity.iter().all(|g| g.is_finite()) {
             return Err(ModelError::NonFinite(Part::Gravity));
