@@ -37,10 +37,12 @@ pub mod control;
 pub mod drivers;
 pub mod hal;
 pub mod ik;
+pub mod joints;
 pub mod sensing;
 pub mod supervisor;
 pub mod telemetry;
 pub mod trajectory;
 
-pub use control::{ControlMode, Controller, ControllerConfig, SafetyState, StepStatus};
+pub use control::{ControlMode, Computed, Controller, ControllerConfig, SafetyState, StepStatus};
 pub use hal::{Counter, JointActuator, JointSensor, JointState, MotorEncoder};
+pub use joints::{Either, JointActuators, JointSensors, SensorReading};

@@ -2,7 +2,8 @@
 
 use super::modes::ControlMode;
 use super::stop::StopRamp;
-use crate::hal::{JointActuator, JointSensor, JointState, SensorError, SensorErrorKind};
+use crate::hal::{JointState, SensorErrorKind};
+use crate::joints::{JointActuators, JointSensors, SensorReading};
 use crate::sensing::{wrap_pi, ModelObserverConfigError, ModelObservers, StateEstimator};
 use crate::supervisor::stop_deceleration_from_torque;
 use crate::supervisor::{
@@ -216,6 +217,38 @@ pub struct StepStatus<const N: usize> {
     pub tau: [f32; N],
     /// Tracking error `q_ref − q`, rad (0 while not tracking).
     pub error: [f32; N],
+}
+
+/// What [`Controller::compute`] decided, for [`Controller::actuate`]: the
+/// torques to command (or torque off) this step. Not `Clone`: each
+/// computation drives once.
+#[derive(Debug, PartialEq)]
+#[must_use = "pass it to Controller::actuate: the drives keep their last command until then"]
+pub struct Computed<const N: usize> {
+    /// The step it belongs to (an older one is refused by `actuate`).
+    step: u32,
+    /// Whether the reference is being tracked.
+    tracking: bool,
+    tripped: Option<Fault>,
+    /// The joint state the law used, rad (m), rad/s (m/s).
+    q: [f32; N],
+    qd: [f32; N],
+    /// Joint torques to command, N·m (N); zeroed by `actuate` when torque
+    /// is off.
+    tau: [f32; N],
+}
+
+impl<const N: usize> Computed<N> {
+    /// The torques to command, N·m (N), after the limits (the law's
+    /// output; `actuate` commands 0 instead when torque is off).
+    pub fn tau(&self) -> &[f32; N] {
+        &self.tau
+    }
+
+    /// The fault that tripped in this computation, if any.
+    pub fn tripped(&self) -> Option<Fault> {
+        self.tripped
+    }
 }
 
 /// An `N`-joint controller with a queue of `Q` moves and `L` telemetry
@@ -606,6 +639,12 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
     /// previous call in the caller's ticks (e.g. DWT cycles), checked against
     /// the configured deadline; pass 0 if not measured.
     ///
+    /// `sensors` and `actuators` are arrays `[S; N]` or tuples of up to 8
+    /// different types (see [`crate::joints`]). The same step in three
+    /// calls, for a sensor read that must not block (async/DMA SPI), is
+    /// [`sense`](Self::sense) (or your own reads), [`compute`](Self::compute),
+    /// [`actuate`](Self::actuate); `step` is exactly their composition.
+    ///
     /// Never panics, never allocates; `f32` only, no division on the usual
     /// path. Cost: one inverse-dynamics call (computed torque) or one gravity
     /// call (gravity PD), plus O(N). Measured on the emulated Cortex-M4F
@@ -616,17 +655,89 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
     /// (`ci/expected/qemu-icount.txt` holds the current figures).
     pub fn step<S, A>(
         &mut self,
-        sensors: &mut [S; N],
-        actuators: &mut [A; N],
+        sensors: &mut S,
+        actuators: &mut A,
         elapsed_ticks: u32,
     ) -> StepStatus<N>
     where
-        S: JointSensor,
-        A: JointActuator,
+        S: JointSensors<N>,
+        A: JointActuators<N>,
     {
+        let computed = self.compute_from(|j| sensors.read_joint(j), actuators, elapsed_ticks);
+        self.drive_and_record(actuators, computed)
+    }
+
+    /// Step, part 1 of 3: reads every sensor, joint 0 first
+    /// ([`JointSensors::read_all`]); changes nothing in the controller. With
+    /// async sensors, build the same array yourself instead (e.g.
+    /// [`JointEncoder::sense_async`](crate::sensing::JointEncoder::sense_async)
+    /// per joint, feature `embedded-hal-async`), so the bus transfers can
+    /// overlap other work.
+    pub fn sense<S: JointSensors<N>>(&self, sensors: &mut S) -> [SensorReading; N] {
+        sensors.read_all()
+    }
+
+    /// Step, part 2 of 3: from this period's sensor readings, everything
+    /// [`step`](Self::step) does between the read and the drive commands:
+    /// stale-reading check and coasting of failed reads, the model
+    /// observer, the drives' inputs (the supply voltage fed, each gate
+    /// driver's fault input read from `actuators`), the reference, the
+    /// control law and the supervisor (which checks the sensors' own
+    /// readings, not the observer's estimate). Pass the result to
+    /// [`actuate`](Self::actuate) in the same period.
+    ///
+    /// `elapsed_ticks` as for [`step`](Self::step).
+    pub fn compute<A: JointActuators<N>>(
+        &mut self,
+        readings: &[SensorReading; N],
+        actuators: &mut A,
+        elapsed_ticks: u32,
+    ) -> Computed<N> {
+        self.compute_from(
+            |j| match readings.get(j) {
+                Some(r) => *r,
+                None => SensorReading::failed(SensorErrorKind::Other),
+            },
+            actuators,
+            elapsed_ticks,
+        )
+    }
+
+    /// Step, part 3 of 3: commands every drive with the torques of
+    /// `computed` (or engages the brakes and disables them when torque is
+    /// off), then records telemetry and returns the step's status. A
+    /// `computed` from an earlier [`compute`](Self::compute) than the last
+    /// one is refused: an [`FaultKind::Actuator`] fault is latched and
+    /// torque removed.
+    pub fn actuate<A: JointActuators<N>>(
+        &mut self,
+        actuators: &mut A,
+        mut computed: Computed<N>,
+    ) -> StepStatus<N> {
+        if computed.step != self.step_count {
+            let stale = Fault {
+                kind: FaultKind::Actuator,
+                joint: None,
+                sensor_error: None,
+            };
+            let _ = self.supervisor.latch(stale);
+            self.react(Reaction::TorqueOff);
+            computed.tripped = computed.tripped.or(Some(stale));
+        }
+        self.drive_and_record(actuators, computed)
+    }
+
+    /// Parts 1 (through `read`) and 2 of the step.
+    #[inline(always)]
+    fn compute_from<A: JointActuators<N>>(
+        &mut self,
+        read: impl FnMut(usize) -> SensorReading,
+        actuators: &mut A,
+        elapsed_ticks: u32,
+    ) -> Computed<N> {
         self.step_count = self.step_count.wrapping_add(1);
         // 1. Sense; a failed read coasts on the last estimate.
-        let sensor_error = self.sense(sensors);
+        let sensor_error = self.ingest(read);
         // The supervisor checks the sensors' own readings (a sensor fault
         // must not hide behind the model's estimate); the law uses the
         // estimate.
@@ -688,8 +799,32 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
             self.stop = None;
         }
 
-        // 5. Actuate.
-        self.actuate(actuators, &mut tau, &qd);
+        Computed {
+            step: self.step_count,
+            tracking,
+            tripped: tripped.map(|(f, _)| f),
+            q,
+            qd,
+            tau,
+        }
+    }
+
+    /// Part 3 of the step: drive, feed the observer, record.
+    #[inline(always)]
+    fn drive_and_record<A: JointActuators<N>>(
+        &mut self,
+        actuators: &mut A,
+        computed: Computed<N>,
+    ) -> StepStatus<N> {
+        let Computed {
+            tracking,
+            tripped,
+            q,
+            qd,
+            mut tau,
+            ..
+        } = computed;
+        self.drive(actuators, &mut tau, &qd);
         if let Some(o) = &mut self.observer {
             let driven = matches!(self.state, SafetyState::Running | SafetyState::Stopping);
             o.applied(&tau, driven && tracking);
@@ -713,7 +848,7 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
         });
         StepStatus {
             state: self.state,
-            tripped: tripped.map(|(f, _)| f),
+            tripped,
             faults,
             tau,
             error,
@@ -725,12 +860,14 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
     /// sensor by ≥ 2 counts per period is a failed read of kind
     /// [`SensorErrorKind::Stale`] once it has lasted `stale_reads` reads.
     #[inline(always)]
-    fn sense<S: JointSensor>(&mut self, sensors: &mut [S; N]) -> [Option<SensorErrorKind>; N] {
+    fn ingest(
+        &mut self,
+        mut read: impl FnMut(usize) -> SensorReading,
+    ) -> [Option<SensorErrorKind>; N] {
         let dt = self.period;
         let moving = matches!(self.state, SafetyState::Running | SafetyState::Stopping);
         let mut sensor_error: [Option<SensorErrorKind>; N] = [None; N];
-        for (((s, m), (err, (ok, homed))), (stale, qd_ref)) in sensors
-            .iter_mut()
+        for (((j, m), (err, (ok, homed))), (stale, qd_ref)) in (0..N)
             .zip(self.measured.iter_mut())
             .zip(
                 sensor_error
@@ -744,11 +881,14 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
             )
         {
             let (qd_ref, last) = qd_ref;
-            match s.read() {
+            let reading = read(j);
+            match reading.state {
                 Ok(state) => {
                     // 2 counts per period at the reference speed; a sensor
                     // without a resolution is never stale.
-                    let fast = s.resolution().is_some_and(|r| qd_ref.abs() * dt >= 2.0 * r);
+                    let fast = reading
+                        .resolution
+                        .is_some_and(|r| qd_ref.abs() * dt >= 2.0 * r);
                     let same = state.position.to_bits() == last.to_bits();
                     *last = state.position;
                     *stale = if moving & fast & same {
@@ -765,14 +905,14 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
                         *ok = true;
                     }
                 }
-                Err(e) => {
-                    *err = Some(e.kind());
+                Err(kind) => {
+                    *err = Some(kind);
                     *ok = false;
                     *stale = 0;
                     m.position += m.velocity * dt;
                 }
             }
-            *homed = s.homed();
+            *homed = reading.homed;
         }
         sensor_error
     }
@@ -780,17 +920,17 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
     /// Feeds the supply voltage to every drive and reads their fault inputs
     /// (an unreadable input counts as a fault).
     #[inline(always)]
-    fn drive_inputs<A: JointActuator>(
+    fn drive_inputs<A: JointActuators<N>>(
         &mut self,
-        actuators: &mut [A; N],
+        actuators: &mut A,
         supply: Option<f32>,
     ) -> [bool; N] {
         let mut fault = [false; N];
-        for (a, f) in actuators.iter_mut().zip(fault.iter_mut()) {
+        for (j, f) in fault.iter_mut().enumerate() {
             if let Some(v) = supply {
-                a.set_supply_voltage(v);
+                actuators.set_supply_voltage(j, v);
             }
-            *f = !matches!(a.driver_fault(), Ok(false));
+            *f = !matches!(actuators.driver_fault(j), Ok(false));
         }
         fault
     }
@@ -862,22 +1002,21 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
     /// after the first step that holds), or engages the brakes and then
     /// disables every drive.
     #[inline(always)]
-    fn actuate<A: JointActuator>(
+    fn drive<A: JointActuators<N>>(
         &mut self,
-        actuators: &mut [A; N],
+        actuators: &mut A,
         tau: &mut [f32; N],
         qd: &[f32; N],
     ) {
         let drive = matches!(self.state, SafetyState::Running | SafetyState::Stopping);
         if drive {
             let mut failed = None;
-            for (j, ((a, t), (v, sat))) in actuators
-                .iter_mut()
-                .zip(tau.iter())
+            for (j, (t, (v, sat))) in tau
+                .iter()
                 .zip(qd.iter().zip(self.saturated.iter_mut()))
                 .enumerate()
             {
-                match a.set_torque(*t, *v) {
+                match actuators.set_torque(j, *t, *v) {
                     Ok(applied) => *sat = applied.saturation.any(),
                     Err(_) => {
                         failed = Some(j);
@@ -887,9 +1026,7 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
             }
             if failed.is_none() && !self.brakes_released {
                 // Armed and holding: now the brakes may let go.
-                failed = actuators
-                    .iter_mut()
-                    .position(|a| a.release_brake().is_err());
+                failed = (0..N).position(|j| actuators.release_brake(j).is_err());
                 self.brakes_released = failed.is_none();
             }
             if let Some(j) = failed {
@@ -907,9 +1044,9 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
             self.brakes_released = false;
             // Brake first, then torque off: a loaded arm is never left
             // without either.
-            for a in actuators.iter_mut() {
-                let _ = a.engage_brake();
-                let _ = a.disable();
+            for j in 0..N {
+                let _ = actuators.engage_brake(j);
+                let _ = actuators.disable(j);
             }
         }
     }

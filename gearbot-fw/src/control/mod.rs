@@ -7,7 +7,8 @@ mod stop;
 
 pub use commissioning::{CommissioningError, Polarity, PolarityCheck};
 pub use controller::{
-    CommandError, ConfigError, Controller, ControllerConfig, MoveError, SafetyState, StepStatus,
+    CommandError, Computed, ConfigError, Controller, ControllerConfig, MoveError, SafetyState,
+    StepStatus,
     DEFAULT_FRICTION_SPEED_SCALE,
 };
 pub use modes::{ComputedTorqueGains, ControlMode, PdGains};
