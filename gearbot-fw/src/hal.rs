@@ -273,3 +273,22 @@ pub trait MotorEncoder {
     /// The driver's error (bus, parity, device flag…).
     fn read_raw(&mut self) -> Result<u32, Self::Error>;
 }
+
+/// [`MotorEncoder`] over embedded-hal-async (feature `embedded-hal-async`):
+/// the read is awaited. [`JointEncoder::new_async`](crate::sensing::JointEncoder::new_async)
+/// wraps one; [`As5047pAsync`](crate::drivers::As5047pAsync) implements it.
+#[cfg(feature = "embedded-hal-async")]
+#[allow(async_fn_in_trait)] // as embedded-hal-async: the executor decides `Send`.
+pub trait AsyncMotorEncoder {
+    /// Driver error.
+    type Error: SensorError;
+
+    /// Width of the raw value, 1..=32 bits.
+    fn raw_bits(&self) -> u32;
+
+    /// Raw value, `0 .. 2^raw_bits()`.
+    ///
+    /// # Errors
+    /// The driver's error (bus, parity, device flag…).
+    async fn read_raw(&mut self) -> Result<u32, Self::Error>;
+}

@@ -142,6 +142,52 @@ pub trait JointActuators<const N: usize> {
     /// # Errors
     /// The driver's error kind.
     fn driver_fault(&mut self, joint: usize) -> Result<bool, ActuatorErrorKind>;
+
+    /// Feeds `supply` (V, if given) to every drive and reads every gate
+    /// driver's fault input, joint 0 first: `true` where the drive reports
+    /// a fault or its input cannot be read. What the controller calls once
+    /// per step; the default loops over the per-joint methods (arrays
+    /// override it with a loop over their elements: the same result,
+    /// fewer instructions).
+    #[inline(always)]
+    fn drive_inputs(&mut self, supply: Option<f32>) -> [bool; N] {
+        let mut fault = [false; N];
+        for (j, f) in fault.iter_mut().enumerate() {
+            if let Some(v) = supply {
+                self.set_supply_voltage(j, v);
+            }
+            *f = !matches!(self.driver_fault(j), Ok(false));
+        }
+        fault
+    }
+
+    /// Commands `tau[j]` at speed `qd[j]` to joints 0, 1, … in order,
+    /// writing whether each drive saturated into `saturated[j]`; stops at
+    /// the first drive that fails and returns its index (later drives
+    /// keep their last command: the controller then removes torque from
+    /// all). The default loops over [`set_torque`](Self::set_torque).
+    ///
+    /// # Errors
+    /// The index of the first failing drive.
+    #[inline(always)]
+    fn set_torques(
+        &mut self,
+        tau: &[f32; N],
+        qd: &[f32; N],
+        saturated: &mut [bool; N],
+    ) -> Result<(), usize> {
+        for (j, (t, (v, sat))) in tau
+            .iter()
+            .zip(qd.iter().zip(saturated.iter_mut()))
+            .enumerate()
+        {
+            match self.set_torque(j, *t, *v) {
+                Ok(applied) => *sat = applied.saturation.any(),
+                Err(_) => return Err(j),
+            }
+        }
+        Ok(())
+    }
 }
 
 impl<S: JointSensor, const N: usize> JointSensors<N> for [S; N] {
@@ -195,6 +241,37 @@ impl<A: JointActuator, const N: usize> JointActuators<N> for [A; N] {
     #[inline(always)]
     fn driver_fault(&mut self, joint: usize) -> Result<bool, ActuatorErrorKind> {
         array_actuator!(self, joint, |a| a.driver_fault())
+    }
+    #[inline(always)]
+    fn drive_inputs(&mut self, supply: Option<f32>) -> [bool; N] {
+        let mut fault = [false; N];
+        for (a, f) in self.iter_mut().zip(fault.iter_mut()) {
+            if let Some(v) = supply {
+                a.set_supply_voltage(v);
+            }
+            *f = !matches!(a.driver_fault(), Ok(false));
+        }
+        fault
+    }
+    #[inline(always)]
+    fn set_torques(
+        &mut self,
+        tau: &[f32; N],
+        qd: &[f32; N],
+        saturated: &mut [bool; N],
+    ) -> Result<(), usize> {
+        for (j, ((a, t), (v, sat))) in self
+            .iter_mut()
+            .zip(tau.iter())
+            .zip(qd.iter().zip(saturated.iter_mut()))
+            .enumerate()
+        {
+            match a.set_torque(*t, *v) {
+                Ok(applied) => *sat = applied.saturation.any(),
+                Err(_) => return Err(j),
+            }
+        }
+        Ok(())
     }
 }
 

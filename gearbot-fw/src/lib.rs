@@ -43,6 +43,12 @@ pub mod supervisor;
 pub mod telemetry;
 pub mod trajectory;
 
-pub use control::{ControlMode, Computed, Controller, ControllerConfig, SafetyState, StepStatus};
+/// The model library, re-exported so that a firmware crate needs only
+/// `gearbot-fw` as a dependency: `gearbot_fw::gearbot_core::presets::puma560`,
+/// `gearbot_fw::gearbot_core::Model`. Its features (`defmt`, `micromath`)
+/// follow this crate's.
+pub use gearbot_core;
+
+pub use control::{Computed, ControlMode, Controller, ControllerConfig, SafetyState, StepStatus};
 pub use hal::{Counter, JointActuator, JointSensor, JointState, MotorEncoder};
 pub use joints::{Either, JointActuators, JointSensors, SensorReading};

@@ -7,7 +7,7 @@ use embedded_hal_mock::eh1::spi::{Mock as SpiMock, Transaction as SpiT};
 use embedded_hal_mock::eh1::MockError;
 use gearbot_fw::drivers::as5047p::{self, read_command, ANGLECOM};
 use gearbot_fw::drivers::{
-    As5047p, As5047pError, MotorConfig, MotorConfigError, MotorDriver, MotorError,
+    As5047p, As5047pError, MotorConfig, MotorConfigError, MotorDriver, MotorElectrical, MotorError,
     QuadratureEncoder,
 };
 use gearbot_fw::hal::{
@@ -20,11 +20,13 @@ fn motor_config() -> MotorConfig {
     MotorConfig {
         gear_ratio: 10.0,
         efficiency: 0.9,
-        torque_constant: 0.1,
-        back_emf_constant: 0.1,
-        resistance: 1.0,
-        supply_voltage: 24.0,
-        current_limit: 10.0,
+        electrical: MotorElectrical {
+            torque_constant: 0.1,
+            back_emf_constant: 0.1,
+            resistance: 1.0,
+            supply_voltage: 24.0,
+            current_limit: 10.0,
+        },
         invert: false,
         efficiency_speed_scale: 0.3,
     }
@@ -119,7 +121,7 @@ fn motor_current_and_voltage_saturation_are_reported() {
 #[test]
 fn motor_power_balance_matches_gearbot_core() {
     let model = gearbot_core::presets::puma560::<f32>().unwrap();
-    let electrical = motor_config();
+    let electrical = motor_config().electrical;
     let tau = [10.0, -20.0, 5.0, -1.0, 0.5, 0.2];
     let qd = [1.0, 1.0, -1.0, -1.0, 0.0, 2.0];
     let expected = gearbot_core::algorithm::motor_torques(&model, &tau, &qd);
@@ -129,7 +131,10 @@ fn motor_power_balance_matches_gearbot_core() {
         assert!((got - expected[j]).abs() <= 1e-6 * expected[j].abs().max(1.0));
         assert!((c.joint_torque(got, qd[j]) - tau[j]).abs() < 1e-4);
     }
-    assert!(MotorConfig::from_model(&model, 6, electrical).is_none());
+    assert_eq!(
+        MotorConfig::from_model(&model, 6, electrical),
+        Err(MotorConfigError::Joint)
+    );
 }
 
 #[test]
@@ -150,30 +155,30 @@ fn motor_config_is_validated() {
         MotorConfigError::Efficiency
     );
     assert_eq!(
-        bad(|c| c.torque_constant = 0.0),
+        bad(|c| c.electrical.torque_constant = 0.0),
         MotorConfigError::TorqueConstant
     );
     assert_eq!(
-        bad(|c| c.back_emf_constant = -1.0),
+        bad(|c| c.electrical.back_emf_constant = -1.0),
         MotorConfigError::BackEmfConstant
     );
     assert_eq!(
-        bad(|c| c.resistance = f32::NAN),
+        bad(|c| c.electrical.resistance = f32::NAN),
         MotorConfigError::Resistance
     );
     assert_eq!(
-        bad(|c| c.supply_voltage = -24.0),
+        bad(|c| c.electrical.supply_voltage = -24.0),
         MotorConfigError::SupplyVoltage
     );
     assert_eq!(
-        bad(|c| c.current_limit = f32::INFINITY),
+        bad(|c| c.electrical.current_limit = f32::INFINITY),
         MotorConfigError::CurrentLimit
     );
     // A refused configuration does not touch the hardware.
     let mut pwm = PwmMock::new(&[]);
     let mut pin = PinMock::new(&[]);
     let mut c = motor_config();
-    c.resistance = 0.0;
+    c.electrical.resistance = 0.0;
     assert!(MotorDriver::new(pwm.clone(), pin.clone(), pin.clone(), c).is_err());
     // Zero max duty is refused.
     let mut pwm0 = PwmMock::new(&[PwmT::max_duty_cycle(0)]);

@@ -773,11 +773,13 @@ fn motor_config(invert: bool) -> MotorConfig {
     MotorConfig {
         gear_ratio: 10.0,
         efficiency: 0.8,
-        torque_constant: 0.1,
-        back_emf_constant: 0.1,
-        resistance: 1.0,
-        supply_voltage: 48.0,
-        current_limit: 20.0,
+        electrical: gearbot_fw::drivers::MotorElectrical {
+            torque_constant: 0.1,
+            back_emf_constant: 0.1,
+            resistance: 1.0,
+            supply_voltage: 48.0,
+            current_limit: 20.0,
+        },
         invert,
         efficiency_speed_scale: 0.3,
     }

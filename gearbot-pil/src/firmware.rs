@@ -15,7 +15,7 @@ use gearbot_core::{CoulombModel, Model};
 use gearbot_fw::control::{ComputedTorqueGains, ConfigError, PdGains};
 use gearbot_fw::drivers::{
     As5047p, As5047pError, Braked, FaultInput, Level, MotorConfig, MotorConfigError, MotorDriver,
-    QuadratureEncoder, QuadratureError, DEFAULT_EFFICIENCY_SPEED_SCALE,
+    MotorElectrical, QuadratureEncoder, QuadratureError,
 };
 use gearbot_fw::hal::JointActuator;
 use gearbot_fw::hal::{Counter, JointSensor, JointState, SensorError, SensorErrorKind};
@@ -192,19 +192,15 @@ where
     E: OutputPin<Error = D::Error>,
 {
     let j = s.joints.get(joint).ok_or(BuildError::Joint { joint })?;
-    let electrical = MotorConfig {
-        gear_ratio: 1.0,
-        efficiency: 1.0,
+    let electrical = MotorElectrical {
         torque_constant: j.torque_constant,
         back_emf_constant: j.back_emf_constant,
         resistance: j.resistance,
         supply_voltage: s.supply_voltage,
         current_limit: j.current_limit,
-        invert: false,
-        efficiency_speed_scale: DEFAULT_EFFICIENCY_SPEED_SCALE,
     };
-    let cfg =
-        MotorConfig::from_model(model, joint, electrical).ok_or(BuildError::Joint { joint })?;
+    let cfg = MotorConfig::from_model(model, joint, electrical)
+        .map_err(|_| BuildError::Joint { joint })?;
     MotorDriver::new(pwm, dir, en, cfg).map_err(|error| BuildError::Motor { joint, error })
 }
 

@@ -130,11 +130,13 @@ fn motor_driver_and_plant_drive_agree() {
     let cfg = MotorConfig {
         gear_ratio: -2.0,
         efficiency: 0.9,
-        torque_constant: 3.0,
-        back_emf_constant: 3.0,
-        resistance: 0.1,
-        supply_voltage: 48.0,
-        current_limit: 120.0,
+        electrical: gearbot_fw::drivers::MotorElectrical {
+            torque_constant: 3.0,
+            back_emf_constant: 3.0,
+            resistance: 0.1,
+            supply_voltage: 48.0,
+            current_limit: 120.0,
+        },
         invert: false,
         // The plant switches efficiency at zero power flow; the firmware
         // blends it over this speed band, so compare outside it.

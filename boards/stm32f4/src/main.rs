@@ -67,8 +67,8 @@ use embedded_hal_bus::spi::ExclusiveDevice;
 use gearbot_core::presets;
 use gearbot_fw::drivers::as5047p::COUNTS_PER_REV;
 use gearbot_fw::drivers::{
-    As5047p, Braked, FaultInput, Level, MotorConfig, MotorDriver, QuadratureEncoder,
-    DEFAULT_EFFICIENCY_SPEED_SCALE,
+    As5047p, Braked, FaultInput, Level, MotorConfig, MotorDriver, MotorElectrical,
+    QuadratureEncoder,
 };
 use gearbot_fw::hal::{Counter, JointSensor, JointState, SensorError, SensorErrorKind};
 use gearbot_fw::ik::{self, Elbow};
@@ -419,23 +419,14 @@ fn main() -> ! {
         safe_halt()
     };
     // Motor constants of the drives (example values; measure yours).
-    let electrical = MotorConfig {
-        gear_ratio: 1.0,
-        efficiency: 1.0,
+    let electrical = MotorElectrical {
         torque_constant: 1.5,
         back_emf_constant: 1.5,
         resistance: 0.1,
         supply_voltage: 48.0,
         current_limit: 300.0,
-        invert: false,
-        efficiency_speed_scale: DEFAULT_EFFICIENCY_SPEED_SCALE,
     };
-    let (Some(c1), Some(c2)) = (
-        MotorConfig::from_model(&model, 0, electrical),
-        MotorConfig::from_model(&model, 1, electrical),
-    ) else {
-        safe_halt()
-    };
+    let [c1, c2] = MotorConfig::all_from_model(&model, &[electrical; 2]);
 
     // Drives: TIM1 CH1/CH2 at 20 kHz, sign-magnitude with direction/enable
     // pins; brakes engaged until the controller holds the arm.

@@ -26,7 +26,7 @@ use embedded_hal::spi::SpiDevice;
 use gearbot_core::algorithm::tip_position;
 use gearbot_core::spatial::Vec3;
 use gearbot_core::{presets, Data, Model};
-use gearbot_fw::drivers::MotorConfig;
+use gearbot_fw::drivers::{MotorConfig, MotorElectrical};
 use gearbot_fw::hal::Counter;
 use gearbot_fw::hal::JointState;
 use gearbot_fw::ik::{self, Elbow};
@@ -151,13 +151,9 @@ fn ticks_between(start: u32, end: u32) -> u32 {
 
 fn motor_configs<const N: usize>(
     model: &Model<f32, N>,
-    electrical: MotorConfig,
+    electrical: MotorElectrical,
 ) -> Option<[MotorConfig; N]> {
-    let mut out = [electrical; N];
-    for (j, c) in out.iter_mut().enumerate() {
-        *c = MotorConfig::from_model(model, j, electrical)?;
-    }
-    Some(out)
+    Some(MotorConfig::all_from_model(model, &[electrical; N]))
 }
 
 fn print_faults<const N: usize>(name: &str, ctl: &Controller<N>) {
@@ -210,16 +206,12 @@ fn planar_2r_demo() -> Option<Run> {
         OMEGA
     );
     // A large servo motor per joint (the arm's links are 29 kg).
-    let electrical = MotorConfig {
-        gear_ratio: 1.0,
-        efficiency: 1.0,
+    let electrical = MotorElectrical {
         torque_constant: 1.5,
         back_emf_constant: 1.5,
         resistance: 0.1,
         supply_voltage: 48.0,
         current_limit: 300.0,
-        invert: false,
-        efficiency_speed_scale: gearbot_fw::drivers::DEFAULT_EFFICIENCY_SPEED_SCALE,
     };
     let configs = motor_configs(&model, electrical)?;
     let ratios = *model.gear_ratios();
@@ -348,16 +340,12 @@ fn puma560_demo() -> Option<Run> {
         "{}: joint move [0, -0.5, 0.5, 0, 0.3, 0] -> [0.5, -0.2, 0.1, 0.6, -0.2, 0.8] rad in 1.0 s, zero jerk",
         NAME
     );
-    let electrical = MotorConfig {
-        gear_ratio: 1.0,
-        efficiency: 1.0,
+    let electrical = MotorElectrical {
         torque_constant: 0.2,
         back_emf_constant: 0.2,
         resistance: 0.5,
         supply_voltage: 48.0,
         current_limit: 20.0,
-        invert: false,
-        efficiency_speed_scale: gearbot_fw::drivers::DEFAULT_EFFICIENCY_SPEED_SCALE,
     };
     let configs = motor_configs(&model, electrical)?;
     let ratios = *model.gear_ratios();
@@ -693,11 +681,13 @@ fn driver_part_counts() {
     let cfg = MotorConfig {
         gear_ratio: 2.0,
         efficiency: 0.9,
-        torque_constant: 1.5,
-        back_emf_constant: 1.5,
-        resistance: 0.1,
-        supply_voltage: 48.0,
-        current_limit: 300.0,
+        electrical: MotorElectrical {
+            torque_constant: 1.5,
+            back_emf_constant: 1.5,
+            resistance: 0.1,
+            supply_voltage: 48.0,
+            current_limit: 300.0,
+        },
         invert: false,
         efficiency_speed_scale: gearbot_fw::drivers::DEFAULT_EFFICIENCY_SPEED_SCALE,
     };

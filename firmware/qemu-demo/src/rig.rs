@@ -320,10 +320,12 @@ impl<const N: usize> Motors<N> {
             if !wires.enabled[j].get() {
                 return 0.0;
             }
-            let mag = f32::from(wires.duty[j].get()) / f32::from(u16::MAX) * c.supply_voltage;
+            let mag =
+                f32::from(wires.duty[j].get()) / f32::from(u16::MAX) * c.electrical.supply_voltage;
             let v = if wires.forward[j].get() { mag } else { -mag };
-            let i = (v - c.back_emf_constant * c.gear_ratio * qd[j]) / c.resistance;
-            c.joint_torque(c.torque_constant * i, qd[j])
+            let i = (v - c.electrical.back_emf_constant * c.gear_ratio * qd[j])
+                / c.electrical.resistance;
+            c.joint_torque(c.electrical.torque_constant * i, qd[j])
         })
     }
 

@@ -230,9 +230,6 @@ pub struct Computed<const N: usize> {
     /// Whether the reference is being tracked.
     tracking: bool,
     tripped: Option<Fault>,
-    /// The joint state the law used, rad (m), rad/s (m/s).
-    q: [f32; N],
-    qd: [f32; N],
     /// Joint torques to command, N·m (N); zeroed by `actuate` when torque
     /// is off.
     tau: [f32; N],
@@ -752,7 +749,7 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
         let qd: [f32; N] = self.measured.map(|m| m.velocity);
         // Drive-side inputs: supply voltage and gate-driver faults.
         let supply = self.supply.take();
-        let driver_fault = self.drive_inputs(actuators, supply);
+        let driver_fault = actuators.drive_inputs(supply);
 
         // 2. Reference.
         let (tracking, stop_done) = self.advance_reference(&q);
@@ -803,8 +800,6 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
             step: self.step_count,
             tracking,
             tripped: tripped.map(|(f, _)| f),
-            q,
-            qd,
             tau,
         }
     }
@@ -819,11 +814,12 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
         let Computed {
             tracking,
             tripped,
-            q,
-            qd,
             mut tau,
             ..
         } = computed;
+        // The state the law used (`compute` left it in `measured`).
+        let q: [f32; N] = self.measured.map(|m| m.position);
+        let qd: [f32; N] = self.measured.map(|m| m.velocity);
         self.drive(actuators, &mut tau, &qd);
         if let Some(o) = &mut self.observer {
             let driven = matches!(self.state, SafetyState::Running | SafetyState::Stopping);
@@ -917,24 +913,6 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
         sensor_error
     }
 
-    /// Feeds the supply voltage to every drive and reads their fault inputs
-    /// (an unreadable input counts as a fault).
-    #[inline(always)]
-    fn drive_inputs<A: JointActuators<N>>(
-        &mut self,
-        actuators: &mut A,
-        supply: Option<f32>,
-    ) -> [bool; N] {
-        let mut fault = [false; N];
-        for (j, f) in fault.iter_mut().enumerate() {
-            if let Some(v) = supply {
-                actuators.set_supply_voltage(j, v);
-            }
-            *f = !matches!(actuators.driver_fault(j), Ok(false));
-        }
-        fault
-    }
-
     /// The reference of this step; returns (tracking, stop complete).
     #[inline(always)]
     fn advance_reference(&mut self, q: &[f32; N]) -> (bool, bool) {
@@ -1010,20 +988,7 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
     ) {
         let drive = matches!(self.state, SafetyState::Running | SafetyState::Stopping);
         if drive {
-            let mut failed = None;
-            for (j, (t, (v, sat))) in tau
-                .iter()
-                .zip(qd.iter().zip(self.saturated.iter_mut()))
-                .enumerate()
-            {
-                match actuators.set_torque(j, *t, *v) {
-                    Ok(applied) => *sat = applied.saturation.any(),
-                    Err(_) => {
-                        failed = Some(j);
-                        break;
-                    }
-                }
-            }
+            let mut failed = actuators.set_torques(tau, qd, &mut self.saturated).err();
             if failed.is_none() && !self.brakes_released {
                 // Armed and holding: now the brakes may let go.
                 failed = (0..N).position(|j| actuators.release_brake(j).is_err());

@@ -8,7 +8,6 @@ mod stop;
 pub use commissioning::{CommissioningError, Polarity, PolarityCheck};
 pub use controller::{
     CommandError, Computed, ConfigError, Controller, ControllerConfig, MoveError, SafetyState,
-    StepStatus,
-    DEFAULT_FRICTION_SPEED_SCALE,
+    StepStatus, DEFAULT_FRICTION_SPEED_SCALE,
 };
 pub use modes::{ComputedTorqueGains, ControlMode, PdGains};

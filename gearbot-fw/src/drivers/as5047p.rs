@@ -126,6 +126,7 @@ impl SensorError for As5047pError {
 /// [`As5047pError::StuckBus`] for `0xFFFF`, [`As5047pError::Parity`]
 /// (a corrupted frame's flag means nothing), then
 /// [`As5047pError::ErrorFlag`] (with `errfl: None`: nothing was read).
+#[inline(always)]
 pub fn decode(frame: u16) -> Result<u16, As5047pError> {
     if frame == 0xFFFF {
         return Err(As5047pError::StuckBus { frame });
@@ -145,6 +146,7 @@ pub fn decode(frame: u16) -> Result<u16, As5047pError> {
 /// [`As5047pError::StuckBus`] for 0 (no live chip reads 0: its AGC value
 /// and LF bit are set), [`As5047pError::Diagnostic`] for MAGH, MAGL, COF or
 /// LF clear.
+#[inline(always)]
 pub fn check_diaagc(diaagc: u16) -> Result<(), As5047pError> {
     if diaagc == 0 {
         return Err(As5047pError::StuckBus { frame: 0 });
@@ -154,6 +156,43 @@ pub fn check_diaagc(diaagc: u16) -> Result<(), As5047pError> {
         return Err(As5047pError::Diagnostic { diaagc });
     }
     Ok(())
+}
+
+/// The command frames of one angle read, in order: `DIAAGC`, `ANGLECOM`,
+/// `ANGLECOM`; the replies to the last two are the diagnostics and the
+/// angle ([`decode_angle`]). Both drivers send exactly these.
+pub const ANGLE_READ: [u16; 3] = [
+    read_command(DIAAGC),
+    read_command(ANGLECOM),
+    read_command(ANGLECOM),
+];
+
+/// The frames of one register read: the command, then `NOP` to fetch the
+/// reply (the second reply is the register).
+pub const fn register_read(address: u16) -> [u16; 2] {
+    [read_command(address), read_command(NOP)]
+}
+
+/// Decodes the replies to [`ANGLE_READ`]'s last two frames: the angle
+/// frame first ([`decode`]), then the diagnostics frame ([`decode`], then
+/// [`check_diaagc`]); the first error wins. The driver then reads `ERRFL`
+/// if, and only if, the error is [`As5047pError::ErrorFlag`] (and reports
+/// it with [`flagged`]). Pure: the blocking and the async driver share it.
+///
+/// # Errors
+/// See the module docs (`errfl` is `None` here).
+#[inline(always)]
+pub fn decode_angle(diag_frame: u16, angle_frame: u16) -> Result<u16, As5047pError> {
+    let angle = decode(angle_frame)?;
+    check_diaagc(decode(diag_frame)?)?;
+    Ok(angle)
+}
+
+/// The error of a flagged `frame` once `ERRFL` has been read (`errfl`:
+/// the reply to its [`register_read`], decoded; `None` if that failed).
+#[inline(always)]
+pub fn flagged(frame: u16, errfl: Option<u16>) -> As5047pError {
+    As5047pError::ErrorFlag { frame, errfl }
 }
 
 /// An AS5047P on an [`SpiDevice`] with 16-bit words, waiting on `D` between
@@ -197,20 +236,32 @@ impl<S: SpiDevice<u16>, D: DelayNs> As5047p<S, D> {
         Ok(buf[0])
     }
 
-    /// `decode`, and on an error flag the `ERRFL` read that clears it.
-    fn decode_clearing(&mut self, frame: u16) -> Result<u16, As5047pError> {
-        match decode(frame) {
-            Err(As5047pError::ErrorFlag { frame, .. }) => {
-                let errfl = self.read_register_raw(ERRFL).ok();
-                Err(As5047pError::ErrorFlag { frame, errfl })
+    /// `result`, and on an error flag the `ERRFL` read that clears it.
+    #[inline(always)]
+    fn clearing(&mut self, result: Result<u16, As5047pError>) -> Result<u16, As5047pError> {
+        // The good path first, so that it costs one test (checked by the
+        // QEMU instruction counts).
+        match result {
+            Ok(v) => Ok(v),
+            Err(e) => Err(self.clear_flag(e)),
+        }
+    }
+
+    /// On an error flag, the `ERRFL` read that clears it.
+    #[cold]
+    fn clear_flag(&mut self, e: As5047pError) -> As5047pError {
+        match e {
+            As5047pError::ErrorFlag { frame, .. } => {
+                flagged(frame, self.read_register_raw(ERRFL).ok())
             }
             other => other,
         }
     }
 
     fn read_register_raw(&mut self, address: u16) -> Result<u16, As5047pError> {
-        self.frame(read_command(address))?;
-        decode(self.frame(read_command(NOP))?)
+        let [command, fetch] = register_read(address);
+        self.frame(command)?;
+        decode(self.frame(fetch)?)
     }
 
     /// Reads register `address` (two frames: command, then `NOP` to fetch
@@ -219,9 +270,10 @@ impl<S: SpiDevice<u16>, D: DelayNs> As5047p<S, D> {
     /// # Errors
     /// See [`decode`]; SPI failures as [`As5047pError::Spi`].
     pub fn read_register(&mut self, address: u16) -> Result<u16, As5047pError> {
-        self.frame(read_command(address))?;
-        let f = self.frame(read_command(NOP))?;
-        self.decode_clearing(f)
+        let [command, fetch] = register_read(address);
+        self.frame(command)?;
+        let f = self.frame(fetch)?;
+        self.clearing(decode(f))
     }
 
     /// The angle, `0 .. 16384` counts per turn, after the checks of the
@@ -230,14 +282,11 @@ impl<S: SpiDevice<u16>, D: DelayNs> As5047p<S, D> {
     /// # Errors
     /// See the module docs.
     pub fn read_angle(&mut self) -> Result<u16, As5047pError> {
-        let angle_cmd = read_command(ANGLECOM);
-        self.frame(read_command(DIAAGC))?;
+        let [diag_cmd, angle_cmd, again] = ANGLE_READ;
+        self.frame(diag_cmd)?;
         let diag_frame = self.frame(angle_cmd)?;
-        let angle_frame = self.frame(angle_cmd)?;
-        let angle = self.decode_clearing(angle_frame)?;
-        let diag = self.decode_clearing(diag_frame)?;
-        check_diaagc(diag)?;
-        Ok(angle)
+        let angle_frame = self.frame(again)?;
+        self.clearing(decode_angle(diag_frame, angle_frame))
     }
 
     /// Reads (and so clears) the error register `ERRFL`: bit 0 framing
@@ -264,6 +313,132 @@ impl<S: SpiDevice<u16>, D: DelayNs> MotorEncoder for As5047p<S, D> {
 
     fn read_raw(&mut self) -> Result<u32, Self::Error> {
         self.read_angle().map(u32::from)
+    }
+}
+
+#[cfg(feature = "embedded-hal-async")]
+pub use asynch::As5047pAsync;
+
+/// The async driver (feature `embedded-hal-async`).
+#[cfg(feature = "embedded-hal-async")]
+mod asynch {
+    use super::{
+        decode, decode_angle, flagged, register_read, As5047pError, ANGLE_READ, CS_HIGH_NS, ERRFL,
+        POWER_UP_NS,
+    };
+    use crate::hal::AsyncMotorEncoder;
+    use embedded_hal::spi::Error as _;
+    use embedded_hal_async::delay::DelayNs;
+    use embedded_hal_async::spi::SpiDevice;
+
+    /// [`As5047p`](super::As5047p) over embedded-hal-async: the same
+    /// frames ([`ANGLE_READ`], [`register_read`]), the same decoding
+    /// ([`decode_angle`], one `ERRFL` read on an error flag) and the same
+    /// errors, frame for frame; each transfer and the chip-select high time
+    /// are awaited, so a DMA SPI (embassy's) leaves the core free.
+    #[derive(Debug)]
+    pub struct As5047pAsync<S, D> {
+        spi: S,
+        delay: D,
+        cs_high_ns: u32,
+    }
+
+    impl<S: SpiDevice<u16>, D: DelayNs> As5047pAsync<S, D> {
+        /// Wraps the device (which owns the chip select) and a delay; waits
+        /// [`CS_HIGH_NS`] between frames.
+        pub fn new(spi: S, delay: D) -> Self {
+            Self {
+                spi,
+                delay,
+                cs_high_ns: CS_HIGH_NS,
+            }
+        }
+
+        /// As [`As5047p::set_cs_high_ns`](super::As5047p::set_cs_high_ns).
+        pub fn set_cs_high_ns(&mut self, ns: u32) {
+            self.cs_high_ns = ns.max(CS_HIGH_NS);
+        }
+
+        /// Waits the chip's power-up time [`POWER_UP_NS`] (10 ms).
+        pub async fn wait_power_up(&mut self) {
+            self.delay.delay_ns(POWER_UP_NS).await;
+        }
+
+        async fn frame(&mut self, command: u16) -> Result<u16, As5047pError> {
+            let mut buf = [command];
+            let r = self.spi.transfer_in_place(&mut buf).await;
+            self.delay.delay_ns(self.cs_high_ns).await;
+            r.map_err(|e| As5047pError::Spi(e.kind()))?;
+            Ok(buf[0])
+        }
+
+        /// As the blocking driver's: on an error flag, the `ERRFL` read
+        /// that clears it.
+        async fn clearing(
+            &mut self,
+            result: Result<u16, As5047pError>,
+        ) -> Result<u16, As5047pError> {
+            match result {
+                Err(As5047pError::ErrorFlag { frame, .. }) => {
+                    Err(flagged(frame, self.read_register_raw(ERRFL).await.ok()))
+                }
+                other => other,
+            }
+        }
+
+        async fn read_register_raw(&mut self, address: u16) -> Result<u16, As5047pError> {
+            let [command, fetch] = register_read(address);
+            self.frame(command).await?;
+            decode(self.frame(fetch).await?)
+        }
+
+        /// As [`As5047p::read_register`](super::As5047p::read_register).
+        ///
+        /// # Errors
+        /// See [`decode`]; SPI failures as [`As5047pError::Spi`].
+        pub async fn read_register(&mut self, address: u16) -> Result<u16, As5047pError> {
+            let [command, fetch] = register_read(address);
+            self.frame(command).await?;
+            let f = self.frame(fetch).await?;
+            self.clearing(decode(f)).await
+        }
+
+        /// As [`As5047p::read_angle`](super::As5047p::read_angle).
+        ///
+        /// # Errors
+        /// See the module docs.
+        pub async fn read_angle(&mut self) -> Result<u16, As5047pError> {
+            let [diag_cmd, angle_cmd, again] = ANGLE_READ;
+            self.frame(diag_cmd).await?;
+            let diag_frame = self.frame(angle_cmd).await?;
+            let angle_frame = self.frame(again).await?;
+            self.clearing(decode_angle(diag_frame, angle_frame)).await
+        }
+
+        /// As [`As5047p::clear_errors`](super::As5047p::clear_errors).
+        ///
+        /// # Errors
+        /// As [`read_register`](Self::read_register).
+        pub async fn clear_errors(&mut self) -> Result<u16, As5047pError> {
+            self.read_register_raw(ERRFL).await
+        }
+
+        /// Gives the SPI device and the delay back.
+        pub fn release(self) -> (S, D) {
+            (self.spi, self.delay)
+        }
+    }
+
+    impl<S: SpiDevice<u16>, D: DelayNs> AsyncMotorEncoder for As5047pAsync<S, D> {
+        type Error = As5047pError;
+
+        fn raw_bits(&self) -> u32 {
+            14
+        }
+
+        async fn read_raw(&mut self) -> Result<u32, Self::Error> {
+            self.read_angle().await.map(u32::from)
+        }
     }
 }
 

@@ -6,10 +6,12 @@ pub mod brake;
 pub mod motor;
 pub mod quadrature;
 
+#[cfg(feature = "embedded-hal-async")]
+pub use as5047p::As5047pAsync;
 pub use as5047p::{As5047p, As5047pError};
 pub use brake::{Braked, FaultInput, Level, WrapError};
 pub use motor::{
-    DriveCommand, MotorConfig, MotorConfigError, MotorDriver, MotorError,
+    DriveCommand, MotorConfig, MotorConfigError, MotorDriver, MotorElectrical, MotorError,
     DEFAULT_EFFICIENCY_SPEED_SCALE,
 };
 pub use quadrature::{QuadratureEncoder, QuadratureError};

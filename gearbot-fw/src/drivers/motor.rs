@@ -16,8 +16,14 @@
 //!    (low with [`MotorConfig::invert`]); `V_supply` is the value fed by
 //!    [`JointActuator::set_supply_voltage`] each step, else the config's.
 //!
-//! The PWM channel must be enabled by the board (e.g. `pwm.enable()` in
-//! stm32f4xx-hal): the driver only writes duty cycles and the two pins.
+//! **PWM enable.** The driver never enables the PWM channel or starts its
+//! timer: embedded-hal's `SetDutyCycle` has no enable. Enable the channel
+//! (and its timer's outputs) on the board before handing it over, e.g.
+//! `pwm.enable(Channel::C1)` in stm32f4xx-hal, `SimplePwmChannel::enable()`
+//! in embassy-stm32, with duty 0 ([`MotorDriver::new`] sets duty 0 and
+//! enable low before anything else, so an enabled channel outputs nothing
+//! until the first torque command). What the driver switches on and off is
+//! the bridge's *enable pin*.
 //!
 //! **Dynamic braking** ([`MotorDriver::set_dynamic_braking`]): torque off
 //! leaves the bridge enabled at duty 0, which on a sign-magnitude bridge in
@@ -34,15 +40,11 @@ use embedded_hal::digital::OutputPin;
 use embedded_hal::pwm::SetDutyCycle;
 use gearbot_core::Model;
 
-/// Electrical and drive-train constants of one motor and its gear train.
+/// The motor's electrical data (its data sheet) and its bridge supply: the
+/// part of a [`MotorConfig`] the robot model does not know.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
-pub struct MotorConfig {
-    /// Motor turns per joint unit (rad/rad or rad/m), signed, nonzero; the
-    /// model's [`gear_ratios`](gearbot_core::Model::gear_ratios).
-    pub gear_ratio: f32,
-    /// Gear-train power efficiency, in (0, 1].
-    pub efficiency: f32,
+pub struct MotorElectrical {
     /// Torque constant `K_t`, N·m/A (> 0).
     pub torque_constant: f32,
     /// Back-EMF constant `K_e`, V·s/rad (> 0; equals `K_t` in SI units).
@@ -53,6 +55,39 @@ pub struct MotorConfig {
     pub supply_voltage: f32,
     /// Current limit, A (> 0).
     pub current_limit: f32,
+}
+
+/// Everything a [`MotorDriver`] needs: the drive train from the model
+/// (gear ratio, efficiency), the motor's [`MotorElectrical`] data, and two
+/// settings. Build it with [`MotorConfig::from_model`] (one joint) or
+/// [`MotorConfig::all_from_model`] (every joint); the fields stay public
+/// for a drive train the model does not describe.
+///
+/// ```
+/// use gearbot_fw::drivers::{MotorConfig, MotorElectrical};
+/// let model = gearbot_fw::gearbot_core::presets::puma560::<f32>().unwrap();
+/// let motor = MotorElectrical {
+///     torque_constant: 0.23, back_emf_constant: 0.23, resistance: 1.6,
+///     supply_voltage: 48.0, current_limit: 10.0,
+/// };
+/// let c = MotorConfig::from_model(&model, 1, motor).unwrap();
+/// assert_eq!(c.gear_ratio, model.gear_ratios()[1]);
+/// assert_eq!(c.efficiency, model.efficiencies()[1]);
+/// assert!(!c.invert);
+/// let all: [MotorConfig; 6] = MotorConfig::all_from_model(&model, &[motor; 6]);
+/// assert_eq!(all[1], c);
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct MotorConfig {
+    /// Motor turns per joint unit (rad/rad or rad/m), signed, nonzero; the
+    /// model's [`gear_ratios`](gearbot_core::Model::gear_ratios).
+    pub gear_ratio: f32,
+    /// Gear-train power efficiency, in (0, 1]; the model's
+    /// [`efficiencies`](gearbot_core::Model::efficiencies).
+    pub efficiency: f32,
+    /// The motor's electrical data and supply.
+    pub electrical: MotorElectrical,
     /// The motor's leads are swapped relative to the model's positive
     /// direction: the direction pin is inverted. Set it from the
     /// commissioning check ([`crate::control::PolarityCheck`]).
@@ -94,6 +129,8 @@ pub enum MotorConfigError {
     EfficiencySpeedScale,
     /// The PWM reports a maximum duty of 0.
     ZeroMaxDuty,
+    /// The joint index is beyond the model ([`MotorConfig::from_model`]).
+    Joint,
 }
 
 impl core::fmt::Display for MotorConfigError {
@@ -109,6 +146,7 @@ impl core::fmt::Display for MotorConfigError {
             MotorConfigError::SupplyVoltage => "supply_voltage must be finite and > 0 V",
             MotorConfigError::CurrentLimit => "current_limit must be finite and > 0 A",
             MotorConfigError::ZeroMaxDuty => "the PWM reports a maximum duty of 0",
+            MotorConfigError::Joint => "the joint is not in the model",
             MotorConfigError::EfficiencySpeedScale => {
                 "efficiency_speed_scale must be finite and > 0 rad/s"
             }
@@ -122,18 +160,12 @@ fn positive(x: f32) -> bool {
     x.is_finite() && x > 0.0
 }
 
-impl MotorConfig {
+impl MotorElectrical {
     /// Checks every field; see [`MotorConfigError`].
     ///
     /// # Errors
     /// The first invalid field.
     pub fn validate(&self) -> Result<(), MotorConfigError> {
-        if !(self.gear_ratio.is_finite() && self.gear_ratio != 0.0) {
-            return Err(MotorConfigError::GearRatio);
-        }
-        if !(self.efficiency > 0.0 && self.efficiency <= 1.0) {
-            return Err(MotorConfigError::Efficiency);
-        }
         if !positive(self.torque_constant) {
             return Err(MotorConfigError::TorqueConstant);
         }
@@ -149,24 +181,70 @@ impl MotorConfig {
         if !positive(self.current_limit) {
             return Err(MotorConfigError::CurrentLimit);
         }
+        Ok(())
+    }
+}
+
+impl MotorConfig {
+    /// Checks every field; see [`MotorConfigError`].
+    ///
+    /// # Errors
+    /// The first invalid field.
+    pub fn validate(&self) -> Result<(), MotorConfigError> {
+        if !(self.gear_ratio.is_finite() && self.gear_ratio != 0.0) {
+            return Err(MotorConfigError::GearRatio);
+        }
+        if !(self.efficiency > 0.0 && self.efficiency <= 1.0) {
+            return Err(MotorConfigError::Efficiency);
+        }
+        self.electrical.validate()?;
         if !positive(self.efficiency_speed_scale) {
             return Err(MotorConfigError::EfficiencySpeedScale);
         }
         Ok(())
     }
 
-    /// The drive-train part (ratio, efficiency) of joint `joint` from a
-    /// model, the electrical part from `electrical` (whose `gear_ratio` and
-    /// `efficiency` are overwritten). `None` if `joint` is out of range.
+    /// Joint `joint` of `model`: its gear ratio and efficiency, the motor's
+    /// `electrical` data, not inverted, the efficiency blended over
+    /// [`DEFAULT_EFFICIENCY_SPEED_SCALE`] (set `efficiency_speed_scale` from
+    /// the sensor's speed noise, and `invert` from commissioning, after).
+    /// Not validated here: [`MotorDriver::new`] does that.
+    ///
+    /// # Errors
+    /// [`MotorConfigError::Joint`] if `joint ≥ N`.
     pub fn from_model<const N: usize>(
         model: &Model<f32, N>,
         joint: usize,
-        electrical: MotorConfig,
-    ) -> Option<Self> {
-        Some(Self {
-            gear_ratio: *model.gear_ratios().get(joint)?,
-            efficiency: *model.efficiencies().get(joint)?,
-            ..electrical
+        electrical: MotorElectrical,
+    ) -> Result<Self, MotorConfigError> {
+        let (Some(gear_ratio), Some(efficiency)) = (
+            model.gear_ratios().get(joint),
+            model.efficiencies().get(joint),
+        ) else {
+            return Err(MotorConfigError::Joint);
+        };
+        Ok(Self {
+            gear_ratio: *gear_ratio,
+            efficiency: *efficiency,
+            electrical,
+            invert: false,
+            efficiency_speed_scale: DEFAULT_EFFICIENCY_SPEED_SCALE,
+        })
+    }
+
+    /// [`from_model`](Self::from_model) for every joint (joint `j` with
+    /// `electrical[j]`); cannot fail, the arrays have the model's length.
+    pub fn all_from_model<const N: usize>(
+        model: &Model<f32, N>,
+        electrical: &[MotorElectrical; N],
+    ) -> [Self; N] {
+        let (ratios, efficiencies) = (model.gear_ratios(), model.efficiencies());
+        core::array::from_fn(|j| Self {
+            gear_ratio: ratios[j],
+            efficiency: efficiencies[j],
+            electrical: electrical[j],
+            invert: false,
+            efficiency_speed_scale: DEFAULT_EFFICIENCY_SPEED_SCALE,
         })
     }
 
@@ -284,10 +362,10 @@ impl DriveConstants {
             motor_per_joint_driving: 1.0 / (c.gear_ratio * c.efficiency),
             motor_per_joint_braking: c.efficiency / c.gear_ratio,
             inverse_speed_scale: 1.0 / c.efficiency_speed_scale,
-            amps_per_nm: 1.0 / c.torque_constant,
-            emf_per_joint_speed: c.back_emf_constant * c.gear_ratio,
-            conductance: 1.0 / c.resistance,
-            duty_per_volt: f32::from(max_duty) / c.supply_voltage,
+            amps_per_nm: 1.0 / c.electrical.torque_constant,
+            emf_per_joint_speed: c.electrical.back_emf_constant * c.gear_ratio,
+            conductance: 1.0 / c.electrical.resistance,
+            duty_per_volt: f32::from(max_duty) / c.electrical.supply_voltage,
         }
     }
 }
@@ -349,6 +427,7 @@ where
             return None;
         }
         let c = &self.config;
+        let e = &c.electrical;
         let k = &self.k;
         // The blended power balance of `MotorConfig::motor_torque`, by
         // products (`w` as in `MotorConfig::driving_weight`).
@@ -363,7 +442,7 @@ where
         };
         let tau_m = tau * (w * k.motor_per_joint_driving + (1.0 - w) * k.motor_per_joint_braking);
         let i_wanted = tau_m * k.amps_per_nm;
-        let i_max = c.current_limit;
+        let i_max = e.current_limit;
         let current_sat = i_wanted.abs() > i_max;
         // Clamp to ±i_max (not `f32::clamp`, which has a panic path):
         // `i_wanted` is finite or ±∞, never NaN (finite inputs, finite
@@ -375,8 +454,8 @@ where
             i_wanted
         };
         let emf = k.emf_per_joint_speed * qd;
-        let v_wanted = c.resistance * i + emf;
-        let v_max = c.supply_voltage;
+        let v_wanted = e.resistance * i + emf;
+        let v_max = e.supply_voltage;
         let voltage_sat = v_wanted.abs() > v_max;
         // As for the current: `v_wanted` is finite or ±∞.
         let voltage = if voltage_sat {
@@ -395,7 +474,7 @@ where
         // (`as u32` is one saturating vcvt; the value is below 2¹⁶ anyway.)
         let duty = ((duty_f + 0.5) as u32).min(u32::from(self.max_duty)) as u16;
         // `MotorConfig::joint_torque`.
-        let torque = c.joint_torque(i_actual * c.torque_constant, qd);
+        let torque = c.joint_torque(i_actual * e.torque_constant, qd);
         Some(DriveCommand {
             voltage,
             duty,
@@ -471,7 +550,7 @@ where
 
     fn set_supply_voltage(&mut self, volts: f32) {
         if positive(volts) {
-            self.config.supply_voltage = volts;
+            self.config.electrical.supply_voltage = volts;
             self.k.duty_per_volt = f32::from(self.max_duty) / volts;
         }
     }

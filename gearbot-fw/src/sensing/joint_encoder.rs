@@ -74,6 +74,41 @@ impl JointEncoderConfig {
         })
     }
 
+    /// Joint `joint` of the controller's model, with the speed observer
+    /// sampled at the controller's period (the period is not repeated, so
+    /// it cannot disagree): `bandwidth` rad/s, critically damped,
+    /// [`SpeedOutput::Rate`](super::SpeedOutput::Rate); zero offset 0, not
+    /// inverted. The observer is checked here (`bandwidth · period < 0.8`).
+    ///
+    /// ```
+    /// use gearbot_fw::sensing::JointEncoderConfig;
+    /// use gearbot_fw::ControllerConfig;
+    /// let model = gearbot_fw::gearbot_core::presets::planar_2r::<f32>(3).unwrap();
+    /// let ctl = ControllerConfig::computed_torque(model, 1e-3, 30.0);
+    /// let enc = JointEncoderConfig::from_controller(&ctl, 1, 16_384, 150.0).unwrap();
+    /// assert_eq!(enc.observer.period, ctl.period);
+    /// assert_eq!(enc.gear_ratio, ctl.model.gear_ratios()[1]);
+    /// ```
+    ///
+    /// # Errors
+    /// [`JointEncoderConfigError::Joint`] if `joint` is out of range,
+    /// [`JointEncoderConfigError::Observer`] for an unstable observer.
+    pub fn from_controller<const N: usize>(
+        controller: &crate::ControllerConfig<N>,
+        joint: usize,
+        counts_per_motor_rev: u32,
+        bandwidth: f32,
+    ) -> Result<Self, JointEncoderConfigError> {
+        let observer = ObserverConfig {
+            bandwidth,
+            damping: 1.0,
+            period: controller.period,
+            output: super::SpeedOutput::Rate,
+        };
+        TrackingObserver::new(observer).map_err(JointEncoderConfigError::Observer)?;
+        Self::from_model(&controller.model, joint, counts_per_motor_rev, observer)
+    }
+
     /// The speed estimate's quantization noise, joint rad/s (m/s): one
     /// count of position error through the observer's high-frequency gain
     /// `2ζω_n`, i.e. `2ζω_n · 2π / (counts_per_rev · |gear_ratio|)`. Size
@@ -178,13 +213,80 @@ impl<E: MotorEncoder> JointEncoder<E> {
     /// # Errors
     /// See [`JointEncoderConfigError`].
     pub fn new(encoder: E, config: JointEncoderConfig) -> Result<Self, JointEncoderConfigError> {
+        let bits = encoder.raw_bits();
+        Self::with_raw_bits(encoder, bits, config)
+    }
+
+    /// Reads, then declares that position joint zero: homing at a known
+    /// pose. Returns the state read (its position is then 0).
+    ///
+    /// # Errors
+    /// The read's error; nothing is zeroed.
+    pub fn home_here(&mut self) -> Result<JointState, JointEncoderError<E::Error>> {
+        let raw = self.encoder.read_raw();
+        self.home_on(raw)
+    }
+}
+
+#[cfg(feature = "embedded-hal-async")]
+impl<E: crate::hal::AsyncMotorEncoder> JointEncoder<E> {
+    /// [`new`](Self::new) for an async encoder (feature
+    /// `embedded-hal-async`).
+    ///
+    /// # Errors
+    /// See [`JointEncoderConfigError`].
+    pub fn new_async(
+        encoder: E,
+        config: JointEncoderConfig,
+    ) -> Result<Self, JointEncoderConfigError> {
+        let bits = encoder.raw_bits();
+        Self::with_raw_bits(encoder, bits, config)
+    }
+
+    /// [`JointSensor::read`] with the encoder read awaited: the same
+    /// unwrapping, observer and homing logic (shared code).
+    ///
+    /// # Errors
+    /// The encoder's error; the estimate coasts.
+    pub async fn read_async(&mut self) -> Result<JointState, JointEncoderError<E::Error>> {
+        let raw = self.encoder.read_raw().await;
+        self.update(raw)
+    }
+
+    /// [`read_async`](Self::read_async), as the
+    /// [`SensorReading`](crate::joints::SensorReading) that
+    /// [`Controller::compute`](crate::Controller::compute) takes.
+    pub async fn sense_async(&mut self) -> crate::joints::SensorReading {
+        let state = self.read_async().await.map_err(|e| e.kind());
+        crate::joints::SensorReading {
+            state,
+            homed: self.homed,
+            resolution: Some(self.rad_per_count.abs()),
+        }
+    }
+
+    /// [`home_here`](JointEncoder::home_here), awaited.
+    ///
+    /// # Errors
+    /// The read's error; nothing is zeroed.
+    pub async fn home_here_async(&mut self) -> Result<JointState, JointEncoderError<E::Error>> {
+        let raw = self.encoder.read_raw().await;
+        self.home_on(raw)
+    }
+}
+
+impl<E> JointEncoder<E> {
+    fn with_raw_bits(
+        encoder: E,
+        bits: u32,
+        config: JointEncoderConfig,
+    ) -> Result<Self, JointEncoderConfigError> {
         if config.counts_per_motor_rev == 0 {
             return Err(JointEncoderConfigError::CountsPerRev);
         }
         if !(config.gear_ratio.is_finite() && config.gear_ratio != 0.0) {
             return Err(JointEncoderConfigError::GearRatio);
         }
-        let bits = encoder.raw_bits();
         if !(1..=32).contains(&bits) {
             return Err(JointEncoderConfigError::RawBits);
         }
@@ -229,13 +331,9 @@ impl<E: MotorEncoder> JointEncoder<E> {
         Ok(())
     }
 
-    /// Reads, then declares that position joint zero: homing at a known
-    /// pose. Returns the state read (its position is then 0).
-    ///
-    /// # Errors
-    /// The read's error; nothing is zeroed.
-    pub fn home_here(&mut self) -> Result<JointState, JointEncoderError<E::Error>> {
-        let s = self.read()?;
+    /// Homing on one raw read: update, then zero there.
+    fn home_on<Er>(&mut self, raw: Result<u32, Er>) -> Result<JointState, JointEncoderError<Er>> {
+        let s = self.update(raw)?;
         self.zero_offset = self.turns.counts();
         self.homed = true;
         Ok(JointState {
@@ -282,12 +380,13 @@ impl<E: MotorEncoder> JointEncoder<E> {
     }
 }
 
-impl<E: MotorEncoder> JointSensor for JointEncoder<E> {
-    type Error = JointEncoderError<E::Error>;
-
+impl<E> JointEncoder<E> {
+    /// One sample from a raw encoder result: unwrapping, observer, homing
+    /// checks (what [`JointSensor::read`] does after the encoder read; the
+    /// async read shares it).
     #[inline(always)]
-    fn read(&mut self) -> Result<JointState, Self::Error> {
-        match self.encoder.read_raw() {
+    fn update<Er>(&mut self, raw: Result<u32, Er>) -> Result<JointState, JointEncoderError<Er>> {
+        match raw {
             Ok(raw) => {
                 let first = !self.turns.started();
                 let counts = self.unwrap(raw);
@@ -315,6 +414,16 @@ impl<E: MotorEncoder> JointSensor for JointEncoder<E> {
                 Err(JointEncoderError::Encoder(e))
             }
         }
+    }
+}
+
+impl<E: MotorEncoder> JointSensor for JointEncoder<E> {
+    type Error = JointEncoderError<E::Error>;
+
+    #[inline(always)]
+    fn read(&mut self) -> Result<JointState, Self::Error> {
+        let raw = self.encoder.read_raw();
+        self.update(raw)
     }
 
     fn homed(&self) -> bool {

@@ -12,7 +12,9 @@ pub struct ObserverConfig {
     pub bandwidth: f32,
     /// Damping ratio `ζ` (> 0; 1 is critically damped).
     pub damping: f32,
-    /// Sample period, s (> 0).
+    /// Sample period, s (> 0): the controller's period, since the sensor
+    /// is read once per step ([`JointEncoderConfig::from_controller`](super::JointEncoderConfig::from_controller)
+    /// takes it from the controller's configuration).
     pub period: f32,
     /// Which speed estimate [`TrackingObserver::update`] returns.
     pub output: SpeedOutput,

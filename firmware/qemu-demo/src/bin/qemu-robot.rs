@@ -24,7 +24,7 @@ use cortex_m_semihosting::{debug, hprintln};
 use gearbot_core::algorithm::inverse_dynamics;
 use gearbot_core::model::{JointKind, Limits};
 use gearbot_core::{CoulombModel, Data, Model, Real};
-use gearbot_fw::drivers::MotorConfig;
+use gearbot_fw::drivers::{MotorConfig, MotorElectrical};
 use gearbot_fw::trajectory::{JointMove, Profile};
 use gearbot_fw::{Controller, ControllerConfig, SafetyState};
 use qemu_demo::plant::Plant;
@@ -160,26 +160,23 @@ fn motor_configs(
     let mut data = Data::new();
     let m = *gearbot_core::algorithm::crba(model, &mut data, q0);
     let h = PERIOD / SUBSTEPS as f32;
-    let base = MotorConfig {
-        gear_ratio: 1.0,
-        efficiency: 1.0,
+    let base = MotorElectrical {
         torque_constant: 0.2,
         back_emf_constant: 0.2,
         resistance: 1.0,
         supply_voltage: 48.0,
         current_limit: 20.0,
-        invert: false,
-        efficiency_speed_scale: gearbot_fw::drivers::DEFAULT_EFFICIENCY_SPEED_SCALE,
     };
     try_array(|j| {
-        let mut c = MotorConfig::from_model(model, j, base)?;
+        let mut c = MotorConfig::from_model(model, j, base).ok()?;
+        let e = &mut c.electrical;
         let r = c.gear_ratio.abs();
-        let k = libm::sqrtf(0.25 * m[j][j] * c.resistance / (h * r * r));
-        c.torque_constant = c.torque_constant.min(k);
-        c.back_emf_constant = c.torque_constant;
-        let per_amp = r * c.efficiency * c.torque_constant;
-        c.current_limit = c.current_limit.max(4.0 * need[j] / per_amp);
-        c.supply_voltage = c.supply_voltage.max(2.0 * c.resistance * c.current_limit);
+        let k = libm::sqrtf(0.25 * m[j][j] * e.resistance / (h * r * r));
+        e.torque_constant = e.torque_constant.min(k);
+        e.back_emf_constant = e.torque_constant;
+        let per_amp = r * c.efficiency * e.torque_constant;
+        e.current_limit = e.current_limit.max(4.0 * need[j] / per_amp);
+        e.supply_voltage = e.supply_voltage.max(2.0 * e.resistance * e.current_limit);
         Some(c)
     })
 }

@@ -1,0 +1,465 @@
+//! Heterogeneous joints and the split step: an absolute encoder on one
+//! joint and a quadrature encoder on the other, two drive types, in one
+//! controller, as a tuple and as an array of `Either`; the closed loop must
+//! give the same `StepStatus` sequence (bit for bit) whichever way the
+//! joints are passed, and whether the step is one call or
+//! `sense`/`compute`/`actuate`.
+
+use gearbot_core::algorithm::forward_dynamics;
+use gearbot_core::presets::planar_2r;
+use gearbot_core::{CoulombModel, Data, Model};
+use gearbot_fw::drivers::QuadratureEncoder;
+use gearbot_fw::hal::{
+    ActuatorErrorKind, Applied, Counter, JointActuator, MotorEncoder, SensorErrorKind,
+};
+use gearbot_fw::joints::{Either, JointActuators, JointSensors, SensorReading};
+use gearbot_fw::sensing::{JointEncoder, JointEncoderConfig};
+use gearbot_fw::supervisor::FaultKind;
+use gearbot_fw::trajectory::{JointMove, Profile};
+use gearbot_fw::{Controller, ControllerConfig, JointSensor, JointState, SafetyState, StepStatus};
+use std::cell::RefCell;
+use std::rc::Rc;
+
+const PERIOD: f32 = 1e-3;
+const SUBSTEPS: usize = 10;
+
+struct Plant {
+    model: Model<f64, 2>,
+    data: Data<f64, 2>,
+    q: [f64; 2],
+    qd: [f64; 2],
+    tau: [f64; 2],
+}
+
+impl Plant {
+    fn new() -> Self {
+        Self {
+            model: planar_2r::<f64>(3).unwrap(),
+            data: Data::new(),
+            q: [0.0; 2],
+            qd: [0.0; 2],
+            tau: [0.0; 2],
+        }
+    }
+
+    /// Semi-implicit Euler at `PERIOD / SUBSTEPS`, torque held.
+    fn advance(&mut self) {
+        let h = f64::from(PERIOD) / SUBSTEPS as f64;
+        for _ in 0..SUBSTEPS {
+            let a = *forward_dynamics(
+                &self.model,
+                &mut self.data,
+                &self.q,
+                &self.qd,
+                &self.tau,
+                CoulombModel::Off,
+            )
+            .unwrap();
+            for j in 0..2 {
+                self.qd[j] += h * a[j];
+                self.q[j] += h * self.qd[j];
+            }
+        }
+    }
+
+    fn motor_counts(&self, joint: usize, counts_per_rev: u32) -> i64 {
+        let ratio = self.model.gear_ratios()[joint];
+        let turns = self.q[joint] * ratio / std::f64::consts::TAU;
+        (turns * f64::from(counts_per_rev)).floor() as i64
+    }
+}
+
+type Shared = Rc<RefCell<Plant>>;
+
+/// A 16-bit timer counting a 4096-line encoder (16 384 counts per turn).
+struct SimCounter(Shared, usize);
+impl Counter for SimCounter {
+    type Error = core::convert::Infallible;
+    const BITS: u32 = 16;
+    fn count(&mut self) -> Result<u32, Self::Error> {
+        Ok(self
+            .0
+            .borrow()
+            .motor_counts(self.1, 16_384)
+            .rem_euclid(1 << 16) as u32)
+    }
+}
+
+/// A 14-bit absolute encoder on the motor.
+struct SimAbsolute(Shared, usize);
+impl MotorEncoder for SimAbsolute {
+    type Error = SensorErrorKind;
+    fn raw_bits(&self) -> u32 {
+        14
+    }
+    fn read_raw(&mut self) -> Result<u32, Self::Error> {
+        Ok(self
+            .0
+            .borrow()
+            .motor_counts(self.1, 1 << 14)
+            .rem_euclid(1 << 14) as u32)
+    }
+}
+
+type Quad = JointEncoder<QuadratureEncoder<SimCounter>>;
+type Abs = JointEncoder<SimAbsolute>;
+
+/// An ideal torque source.
+struct SimDrive(Shared, usize);
+impl JointActuator for SimDrive {
+    type Error = ActuatorErrorKind;
+    fn set_torque(&mut self, tau: f32, _qd: f32) -> Result<Applied, Self::Error> {
+        self.0.borrow_mut().tau[self.1] = f64::from(tau);
+        Ok(Applied {
+            torque: tau,
+            saturation: Default::default(),
+        })
+    }
+    fn disable(&mut self) -> Result<(), Self::Error> {
+        self.0.borrow_mut().tau[self.1] = 0.0;
+        Ok(())
+    }
+}
+
+/// Another drive type (a brake and a fault input, both quiet), so that
+/// the two joints' drives differ in type.
+struct BrakedDrive {
+    inner: SimDrive,
+    brake_engaged: bool,
+}
+impl JointActuator for BrakedDrive {
+    type Error = ActuatorErrorKind;
+    fn set_torque(&mut self, tau: f32, qd: f32) -> Result<Applied, Self::Error> {
+        self.inner.set_torque(tau, qd)
+    }
+    fn disable(&mut self) -> Result<(), Self::Error> {
+        self.inner.disable()
+    }
+    fn engage_brake(&mut self) -> Result<(), Self::Error> {
+        self.brake_engaged = true;
+        Ok(())
+    }
+    fn release_brake(&mut self) -> Result<(), Self::Error> {
+        self.brake_engaged = false;
+        Ok(())
+    }
+    fn driver_fault(&mut self) -> Result<bool, Self::Error> {
+        Ok(false)
+    }
+}
+
+fn config() -> ControllerConfig<2> {
+    ControllerConfig::computed_torque(planar_2r::<f32>(3).unwrap(), PERIOD, 30.0)
+}
+
+fn quad(p: &Shared, j: usize) -> Quad {
+    let c = JointEncoderConfig::from_controller(&config(), j, 16_384, 150.0).unwrap();
+    JointEncoder::new(QuadratureEncoder::new(SimCounter(p.clone(), j)), c).unwrap()
+}
+
+fn abs(p: &Shared, j: usize) -> Abs {
+    let c = JointEncoderConfig::from_controller(&config(), j, 1 << 14, 150.0).unwrap();
+    JointEncoder::new(SimAbsolute(p.clone(), j), c).unwrap()
+}
+
+fn braked(p: &Shared, j: usize) -> BrakedDrive {
+    BrakedDrive {
+        inner: SimDrive(p.clone(), j),
+        brake_engaged: true,
+    }
+}
+
+/// How one step is called.
+#[derive(Clone, Copy)]
+enum Call {
+    Step,
+    Split,
+}
+
+/// The closed loop: one disarmed step, arm (homing the quadrature joint
+/// at its start), a 0.4 s move, then hold; every step's status.
+fn run<S: JointSensors<2>, A: JointActuators<2>>(
+    plant: &Shared,
+    sensors: &mut S,
+    drives: &mut A,
+    call: Call,
+) -> Vec<StepStatus<2>> {
+    let mut ctl: Controller<2> = Controller::new(config()).unwrap();
+    let step = |ctl: &mut Controller<2>, sensors: &mut S, drives: &mut A| {
+        let status = match call {
+            Call::Step => ctl.step(sensors, drives, 0),
+            Call::Split => {
+                let readings = ctl.sense(sensors);
+                let computed = ctl.compute(&readings, drives, 0);
+                ctl.actuate(drives, computed)
+            }
+        };
+        plant.borrow_mut().advance();
+        status
+    };
+    let mut out = vec![step(&mut ctl, sensors, drives)];
+    ctl.arm().unwrap();
+    ctl.push_move(JointMove {
+        target: [0.8, 0.2],
+        duration: 0.4,
+        profile: Profile::ZeroJerk,
+    })
+    .unwrap();
+    for _ in 0..600 {
+        out.push(step(&mut ctl, sensors, drives));
+    }
+    out
+}
+
+/// The joint angles the encoders report are relative to their first
+/// read (the zero offset is 0 counts), so the move's target is relative
+/// too; all the runs must still track it.
+fn assert_tracks(statuses: &[StepStatus<2>]) {
+    let last = statuses.last().unwrap();
+    assert_eq!(
+        last.state,
+        SafetyState::Running,
+        "{:?}",
+        statuses.iter().find_map(|s| s.tripped)
+    );
+    assert!(last.faults.is_empty(), "{:?}", last.faults);
+    let worst = statuses
+        .iter()
+        .flat_map(|s| s.error.iter())
+        .fold(0.0f32, |m, e| m.max(e.abs()));
+    assert!(worst < 0.02, "tracking error {worst} rad");
+    assert!(
+        last.error.iter().all(|e| e.abs() < 2e-3),
+        "{:?}",
+        last.error
+    );
+}
+
+#[test]
+fn tuple_of_mixed_sensors_and_drives_tracks_a_move() {
+    let p = Rc::new(RefCell::new(Plant::new()));
+    let mut sensors = (abs(&p, 0), quad(&p, 1));
+    let mut drives = (SimDrive(p.clone(), 0), braked(&p, 1));
+    let statuses = run(&p, &mut sensors, &mut drives, Call::Step);
+    assert_tracks(&statuses);
+    // The braked drive's brake was released once the arm was held.
+    assert!(!drives.1.brake_engaged);
+}
+
+#[test]
+fn tuple_either_array_and_split_step_give_identical_statuses() {
+    let tuple = {
+        let p = Rc::new(RefCell::new(Plant::new()));
+        let mut s = (abs(&p, 0), quad(&p, 1));
+        let mut d = (SimDrive(p.clone(), 0), braked(&p, 1));
+        run(&p, &mut s, &mut d, Call::Step)
+    };
+    let either_array = {
+        let p = Rc::new(RefCell::new(Plant::new()));
+        let mut s: [Either<Abs, Quad>; 2] = [Either::Left(abs(&p, 0)), Either::Right(quad(&p, 1))];
+        let mut d: [Either<SimDrive, BrakedDrive>; 2] = [
+            Either::Left(SimDrive(p.clone(), 0)),
+            Either::Right(braked(&p, 1)),
+        ];
+        run(&p, &mut s, &mut d, Call::Step)
+    };
+    let split = {
+        let p = Rc::new(RefCell::new(Plant::new()));
+        let mut s = (abs(&p, 0), quad(&p, 1));
+        let mut d = (SimDrive(p.clone(), 0), braked(&p, 1));
+        run(&p, &mut s, &mut d, Call::Split)
+    };
+    assert_tracks(&tuple);
+    assert_eq!(tuple.len(), 601);
+    // `PartialEq` on f32 fields: bit-identical runs compare equal (no NaN
+    // while tracking, asserted above).
+    assert_eq!(tuple, either_array);
+    assert_eq!(tuple, split);
+}
+
+#[test]
+fn homogeneous_array_and_tuple_of_the_same_types_agree() {
+    let array = {
+        let p = Rc::new(RefCell::new(Plant::new()));
+        let mut s = [quad(&p, 0), quad(&p, 1)];
+        let mut d = [SimDrive(p.clone(), 0), SimDrive(p.clone(), 1)];
+        run(&p, &mut s, &mut d, Call::Step)
+    };
+    let tuple = {
+        let p = Rc::new(RefCell::new(Plant::new()));
+        let mut s = (quad(&p, 0), quad(&p, 1));
+        let mut d = (SimDrive(p.clone(), 0), SimDrive(p.clone(), 1));
+        run(&p, &mut s, &mut d, Call::Split)
+    };
+    assert_tracks(&array);
+    assert_eq!(array, tuple);
+}
+
+/// A sensor with every provided method overridden, to check that
+/// `Either` forwards them.
+struct Odd;
+impl JointSensor for Odd {
+    type Error = SensorErrorKind;
+    fn read(&mut self) -> Result<JointState, SensorErrorKind> {
+        Err(SensorErrorKind::Parity)
+    }
+    fn homed(&self) -> bool {
+        false
+    }
+    fn resolution(&self) -> Option<f32> {
+        Some(0.125)
+    }
+}
+
+/// An actuator that records which methods were called.
+#[derive(Default)]
+struct Recorder {
+    calls: Vec<&'static str>,
+    volts: f32,
+}
+impl JointActuator for Recorder {
+    type Error = ActuatorErrorKind;
+    fn set_torque(&mut self, tau: f32, _qd: f32) -> Result<Applied, Self::Error> {
+        self.calls.push("set_torque");
+        Ok(Applied {
+            torque: tau,
+            saturation: Default::default(),
+        })
+    }
+    fn disable(&mut self) -> Result<(), Self::Error> {
+        self.calls.push("disable");
+        Ok(())
+    }
+    fn engage_brake(&mut self) -> Result<(), Self::Error> {
+        self.calls.push("engage_brake");
+        Ok(())
+    }
+    fn release_brake(&mut self) -> Result<(), Self::Error> {
+        self.calls.push("release_brake");
+        Err(ActuatorErrorKind::Brake)
+    }
+    fn set_supply_voltage(&mut self, volts: f32) {
+        self.volts = volts;
+    }
+    fn driver_fault(&mut self) -> Result<bool, Self::Error> {
+        self.calls.push("driver_fault");
+        Ok(true)
+    }
+}
+
+#[test]
+fn either_forwards_every_provided_method() {
+    let mut s: Either<Odd, Abs> = Either::Left(Odd);
+    assert!(!s.homed());
+    assert_eq!(s.resolution(), Some(0.125));
+    assert_eq!(
+        gearbot_fw::hal::SensorError::kind(&s.read().unwrap_err()),
+        SensorErrorKind::Parity
+    );
+    let r = SensorReading::of(&mut s);
+    assert_eq!(r.state, Err(SensorErrorKind::Parity));
+    assert!(!r.homed);
+    assert_eq!(r.resolution, Some(0.125));
+
+    let mut a: Either<SimDrive, Recorder> = Either::Right(Recorder::default());
+    a.engage_brake().unwrap();
+    assert_eq!(
+        gearbot_fw::hal::ActuatorError::kind(&a.release_brake().unwrap_err()),
+        ActuatorErrorKind::Brake
+    );
+    a.set_supply_voltage(24.0);
+    assert!(a.driver_fault().unwrap());
+    a.set_torque(1.0, 0.0).unwrap();
+    a.disable().unwrap();
+    let Either::Right(rec) = a else {
+        unreachable!()
+    };
+    assert_eq!(
+        rec.calls,
+        [
+            "engage_brake",
+            "release_brake",
+            "driver_fault",
+            "set_torque",
+            "disable"
+        ]
+    );
+    assert_eq!(rec.volts, 24.0);
+}
+
+#[test]
+fn tuple_addresses_each_joint_and_refuses_beyond() {
+    let mut drives = (
+        Recorder::default(),
+        Recorder::default(),
+        Recorder::default(),
+    );
+    JointActuators::<3>::set_supply_voltage(&mut drives, 2, 12.0);
+    assert_eq!(drives.2.volts, 12.0);
+    assert_eq!(drives.0.volts, 0.0);
+    assert_eq!(
+        JointActuators::<3>::set_torque(&mut drives, 3, 1.0, 0.0),
+        Err(ActuatorErrorKind::Other)
+    );
+    assert_eq!(
+        JointActuators::<3>::release_brake(&mut drives, 1),
+        Err(ActuatorErrorKind::Brake)
+    );
+    assert_eq!(drives.1.calls, ["release_brake"]);
+    let mut sensors = (Odd,);
+    assert_eq!(
+        JointSensors::<1>::read_joint(&mut sensors, 1),
+        SensorReading::failed(SensorErrorKind::Other)
+    );
+}
+
+#[test]
+fn a_computed_step_from_an_earlier_compute_is_refused() {
+    let p = Rc::new(RefCell::new(Plant::new()));
+    let mut s = (abs(&p, 0), quad(&p, 1));
+    let mut d = (SimDrive(p.clone(), 0), braked(&p, 1));
+    let mut ctl: Controller<2> = Controller::new(config()).unwrap();
+    ctl.step(&mut s, &mut d, 0);
+    ctl.arm().unwrap();
+    let readings = ctl.sense(&mut s);
+    let old = ctl.compute(&readings, &mut d, 0);
+    let newer = ctl.compute(&readings, &mut d, 0);
+    drop(newer);
+    let status = ctl.actuate(&mut d, old);
+    assert_eq!(status.state, SafetyState::TorqueOff);
+    assert_eq!(status.tripped.map(|f| f.kind), Some(FaultKind::Actuator));
+    assert_eq!(status.tau, [0.0; 2]);
+    assert!(d.1.brake_engaged);
+}
+
+#[test]
+fn compute_takes_readings_built_by_hand() {
+    // Readings from anywhere (an async read, a DMA buffer): a failed read
+    // coasts and counts toward the sensor fault like one from `step`.
+    let p = Rc::new(RefCell::new(Plant::new()));
+    let mut d = (SimDrive(p.clone(), 0), braked(&p, 1));
+    let mut ctl: Controller<2> = Controller::new(config()).unwrap();
+    let good = SensorReading {
+        state: Ok(JointState {
+            position: 0.1,
+            velocity: 0.0,
+        }),
+        homed: true,
+        resolution: None,
+    };
+    let c = ctl.compute(&[good, good], &mut d, 0);
+    let st = ctl.actuate(&mut d, c);
+    assert_eq!(st.state, SafetyState::Disarmed);
+    ctl.arm().unwrap();
+    let bad = SensorReading::failed(SensorErrorKind::Bus);
+    let mut tripped = None;
+    for _ in 0..5 {
+        let c = ctl.compute(&[good, bad], &mut d, 0);
+        let st = ctl.actuate(&mut d, c);
+        tripped = tripped.or(st.tripped);
+    }
+    let f = tripped.expect("sensor fault");
+    assert_eq!(f.kind, FaultKind::Sensor);
+    assert_eq!(f.joint, Some(1));
+    assert_eq!(f.sensor_error, Some(SensorErrorKind::Bus));
+}
