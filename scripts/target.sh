@@ -3,7 +3,8 @@
 #
 #   scripts/target.sh install   toolchain, QEMU and LLVM tools (apt, idempotent, needs root)
 #   scripts/target.sh build     gearbot-core / gearbot-fw as thumbv7em libraries
-#                               (default, defmt, micromath)
+#                               (default, defmt, micromath; gearbot-fw also
+#                               with embedded-hal-async)
 #   scripts/target.sh check     no panic path (panic-never link), no soft-float double
 #                               routine (__aeabi_d*, __*df*) and no indirect call reachable
 #                               from the control path (the step and the command handlers
@@ -145,6 +146,7 @@ cmd_build() {
         "gearbot-fw|"
         "gearbot-fw|defmt"
         "gearbot-fw|micromath"
+        "gearbot-fw|embedded-hal-async"
     )
     for c in "${combos[@]}"; do
         local pkg=${c%%|*} feat=${c#*|}

@@ -21,6 +21,7 @@ cargo fmt --all -- --check
 step "cargo clippy (all targets, -D warnings)"
 cargo clippy --workspace --all-targets -- -D warnings
 cargo clippy -p gearbot-core -p gearbot-fw --features gearbot-fw/defmt,gearbot-core/micromath -- -D warnings
+cargo clippy -p gearbot-fw --all-targets --features embedded-hal-async -- -D warnings
 
 step "cargo doc (-D warnings)"
 RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps
@@ -30,6 +31,8 @@ cargo build -p gearbot-core --no-default-features
 
 step "host tests (release)"
 cargo test --workspace --release
+# The async AS5047P driver and its test are behind a feature.
+cargo test --release -p gearbot-fw --features embedded-hal-async --test as5047p_async
 
 step "URDF imports against Pinocchio"
 py=$(bash scripts/pyenv.sh)

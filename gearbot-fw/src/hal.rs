@@ -275,8 +275,8 @@ pub trait MotorEncoder {
 }
 
 /// [`MotorEncoder`] over embedded-hal-async (feature `embedded-hal-async`):
-/// the read is awaited. [`JointEncoder::new_async`](crate::sensing::JointEncoder::new_async)
-/// wraps one; [`As5047pAsync`](crate::drivers::As5047pAsync) implements it.
+/// the read is awaited. `JointEncoder::new_async`
+/// wraps one; `As5047pAsync` implements it.
 #[cfg(feature = "embedded-hal-async")]
 #[allow(async_fn_in_trait)] // as embedded-hal-async: the executor decides `Send`.
 pub trait AsyncMotorEncoder {

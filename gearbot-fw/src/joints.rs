@@ -57,7 +57,7 @@ use crate::hal::{
 /// (asked after the read, as the step does).
 ///
 /// Build it with [`SensorReading::of`] from a [`JointSensor`], or with
-/// [`JointEncoder::sense_async`](crate::sensing::JointEncoder::sense_async)
+/// `JointEncoder::sense_async`
 /// from an async encoder (feature `embedded-hal-async`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]

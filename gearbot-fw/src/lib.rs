@@ -8,6 +8,11 @@
 [`JointEncoder`]: crate::sensing::JointEncoder
 [`JointMove`]: crate::trajectory::JointMove
 [`JointSensor`]: crate::hal::JointSensor
+[`JointSensors`]: crate::joints::JointSensors
+[`JointActuators`]: crate::joints::JointActuators
+[`Either`]: crate::joints::Either
+[`SensorReading`]: crate::joints::SensorReading
+[`joints`]: crate::joints
 [`MotorDriver`]: crate::drivers::MotorDriver
 [`MotorEncoder`]: crate::hal::MotorEncoder
 [`ModelObserver`]: crate::sensing::ModelObserver

@@ -55,9 +55,9 @@ impl Plant {
                 CoulombModel::Off,
             )
             .unwrap();
-            for j in 0..2 {
-                self.qd[j] += h * a[j];
-                self.q[j] += h * self.qd[j];
+            for ((q, qd), a) in self.q.iter_mut().zip(self.qd.iter_mut()).zip(a) {
+                *qd += h * a;
+                *q += h * *qd;
             }
         }
     }
@@ -211,9 +211,8 @@ fn run<S: JointSensors<2>, A: JointActuators<2>>(
     out
 }
 
-/// The joint angles the encoders report are relative to their first
-/// read (the zero offset is 0 counts), so the move's target is relative
-/// too; all the runs must still track it.
+/// The run tracked the move: still running, no fault, a small error
+/// (the plant starts at q = 0, where the encoders' zero is).
 fn assert_tracks(statuses: &[StepStatus<2>]) {
     let last = statuses.last().unwrap();
     assert_eq!(

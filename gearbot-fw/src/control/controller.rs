@@ -667,7 +667,7 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
     /// Step, part 1 of 3: reads every sensor, joint 0 first
     /// ([`JointSensors::read_all`]); changes nothing in the controller. With
     /// async sensors, build the same array yourself instead (e.g.
-    /// [`JointEncoder::sense_async`](crate::sensing::JointEncoder::sense_async)
+    /// `JointEncoder::sense_async`
     /// per joint, feature `embedded-hal-async`), so the bus transfers can
     /// overlap other work.
     pub fn sense<S: JointSensors<N>>(&self, sensors: &mut S) -> [SensorReading; N] {
