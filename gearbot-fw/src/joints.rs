@@ -37,7 +37,7 @@
 //!
 //! Where one slot must hold one of two types chosen at run time (a board
 //! variant), [`Either`] implements [`JointSensor`], [`JointActuator`],
-//! [`MotorEncoder`], [`Counter`], `SetDutyCycle` and `OutputPin` by
+//! [`MotorEncoder`], [`Counter`], `SetDutyCycle`, `OutputPin` and `InputPin` by
 //! forwarding every method, the provided ones included (`homed`,
 //! `resolution`, `engage_brake`, `release_brake`, `set_supply_voltage`,
 //! `driver_fault`).
@@ -357,7 +357,7 @@ tuple_joints!(8; 0: T0, 1: T1, 2: T2, 3: T3, 4: T4, 5: T5, 6: T6, 7: T7);
 ///
 /// Implements [`JointSensor`], [`JointActuator`], [`MotorEncoder`],
 /// [`Counter`] (both sides of the same width), embedded-hal's
-/// `SetDutyCycle` and `OutputPin`, and the error traits of each.
+/// `SetDutyCycle`, `OutputPin` and `InputPin`, and the error traits of each.
 ///
 /// ```
 /// use gearbot_fw::joints::Either;
@@ -567,5 +567,18 @@ impl<L: embedded_hal::digital::OutputPin, R: embedded_hal::digital::OutputPin>
     #[inline(always)]
     fn set_state(&mut self, state: embedded_hal::digital::PinState) -> Result<(), Self::Error> {
         either!(self, |p| p.set_state(state), wrap)
+    }
+}
+
+impl<L: embedded_hal::digital::InputPin, R: embedded_hal::digital::InputPin>
+    embedded_hal::digital::InputPin for Either<L, R>
+{
+    #[inline(always)]
+    fn is_high(&mut self) -> Result<bool, Self::Error> {
+        either!(self, |p| p.is_high(), wrap)
+    }
+    #[inline(always)]
+    fn is_low(&mut self) -> Result<bool, Self::Error> {
+        either!(self, |p| p.is_low(), wrap)
     }
 }

@@ -484,3 +484,25 @@ fn quadrature_counter_wrap_is_unwrapped() {
         .collect();
     assert_eq!(counts, vec![65_500, 65_535, 65_536, 65_576, 65_520, 65_636]);
 }
+
+#[test]
+fn motor_config_comes_from_the_model_in_one_call() {
+    use gearbot_fw::drivers::DEFAULT_EFFICIENCY_SPEED_SCALE;
+    let model = gearbot_core::presets::puma560::<f32>().unwrap();
+    let motors: [MotorElectrical; 6] = core::array::from_fn(|j| MotorElectrical {
+        current_limit: 1.0 + j as f32,
+        ..motor_config().electrical
+    });
+    let all = MotorConfig::all_from_model(&model, &motors);
+    for (j, c) in all.iter().enumerate() {
+        assert_eq!(*c, MotorConfig::from_model(&model, j, motors[j]).unwrap());
+        assert_eq!(c.gear_ratio, model.gear_ratios()[j]);
+        assert_eq!(c.efficiency, model.efficiencies()[j]);
+        assert_eq!(c.electrical, motors[j]);
+        assert!(!c.invert);
+        assert_eq!(c.efficiency_speed_scale, DEFAULT_EFFICIENCY_SPEED_SCALE);
+        c.validate().unwrap();
+    }
+    // The PUMA's gear ratios differ per joint, so the joints were not mixed up.
+    assert_ne!(all[0].gear_ratio, all[3].gear_ratio);
+}

@@ -462,3 +462,76 @@ fn compute_takes_readings_built_by_hand() {
     assert_eq!(f.joint, Some(1));
     assert_eq!(f.sensor_error, Some(SensorErrorKind::Bus));
 }
+
+/// A PWM whose provided methods are overridden (as a HAL may do), to check
+/// that `Either` calls them rather than the trait's defaults.
+#[derive(Default)]
+struct OwnPwm(Vec<&'static str>);
+impl embedded_hal::pwm::ErrorType for OwnPwm {
+    type Error = core::convert::Infallible;
+}
+impl embedded_hal::pwm::SetDutyCycle for OwnPwm {
+    fn max_duty_cycle(&self) -> u16 {
+        100
+    }
+    fn set_duty_cycle(&mut self, _: u16) -> Result<(), Self::Error> {
+        self.0.push("duty");
+        Ok(())
+    }
+    fn set_duty_cycle_fully_off(&mut self) -> Result<(), Self::Error> {
+        self.0.push("off");
+        Ok(())
+    }
+    fn set_duty_cycle_fully_on(&mut self) -> Result<(), Self::Error> {
+        self.0.push("on");
+        Ok(())
+    }
+    fn set_duty_cycle_fraction(&mut self, _: u16, _: u16) -> Result<(), Self::Error> {
+        self.0.push("fraction");
+        Ok(())
+    }
+    fn set_duty_cycle_percent(&mut self, _: u8) -> Result<(), Self::Error> {
+        self.0.push("percent");
+        Ok(())
+    }
+}
+impl embedded_hal::digital::ErrorType for OwnPwm {
+    type Error = core::convert::Infallible;
+}
+impl embedded_hal::digital::OutputPin for OwnPwm {
+    fn set_low(&mut self) -> Result<(), Self::Error> {
+        self.0.push("low");
+        Ok(())
+    }
+    fn set_high(&mut self) -> Result<(), Self::Error> {
+        self.0.push("high");
+        Ok(())
+    }
+    fn set_state(&mut self, _: embedded_hal::digital::PinState) -> Result<(), Self::Error> {
+        self.0.push("state");
+        Ok(())
+    }
+}
+
+#[test]
+fn either_forwards_pwm_and_pin_provided_methods() {
+    use embedded_hal::digital::{OutputPin, PinState};
+    use embedded_hal::pwm::SetDutyCycle;
+    let mut p: Either<OwnPwm, OwnPwm> = Either::Left(OwnPwm::default());
+    assert_eq!(p.max_duty_cycle(), 100);
+    p.set_duty_cycle(3).unwrap();
+    p.set_duty_cycle_fully_off().unwrap();
+    p.set_duty_cycle_fully_on().unwrap();
+    p.set_duty_cycle_fraction(1, 2).unwrap();
+    p.set_duty_cycle_percent(50).unwrap();
+    p.set_low().unwrap();
+    p.set_high().unwrap();
+    p.set_state(PinState::High).unwrap();
+    let Either::Left(OwnPwm(calls)) = p else {
+        unreachable!()
+    };
+    assert_eq!(
+        calls,
+        ["duty", "off", "on", "fraction", "percent", "low", "high", "state"]
+    );
+}
