@@ -8,6 +8,11 @@
 [`JointEncoder`]: crate::sensing::JointEncoder
 [`JointMove`]: crate::trajectory::JointMove
 [`JointSensor`]: crate::hal::JointSensor
+[`JointSensors`]: crate::joints::JointSensors
+[`JointActuators`]: crate::joints::JointActuators
+[`Either`]: crate::joints::Either
+[`SensorReading`]: crate::joints::SensorReading
+[`joints`]: crate::joints
 [`MotorDriver`]: crate::drivers::MotorDriver
 [`MotorEncoder`]: crate::hal::MotorEncoder
 [`ModelObserver`]: crate::sensing::ModelObserver
@@ -37,10 +42,18 @@ pub mod control;
 pub mod drivers;
 pub mod hal;
 pub mod ik;
+pub mod joints;
 pub mod sensing;
 pub mod supervisor;
 pub mod telemetry;
 pub mod trajectory;
 
-pub use control::{ControlMode, Controller, ControllerConfig, SafetyState, StepStatus};
+/// The model library, re-exported so that a firmware crate needs only
+/// `gearbot-fw` as a dependency: `gearbot_fw::gearbot_core::presets::puma560`,
+/// `gearbot_fw::gearbot_core::Model`. Its features (`defmt`, `micromath`)
+/// follow this crate's.
+pub use gearbot_core;
+
+pub use control::{Computed, ControlMode, Controller, ControllerConfig, SafetyState, StepStatus};
 pub use hal::{Counter, JointActuator, JointSensor, JointState, MotorEncoder};
+pub use joints::{Either, JointActuators, JointSensors, SensorReading};

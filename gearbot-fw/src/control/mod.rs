@@ -9,8 +9,8 @@ mod stop;
 
 pub use commissioning::{CommissioningError, Polarity, PolarityCheck};
 pub use controller::{
-    CommandError, ConfigError, Controller, ControllerConfig, MoveError, SafetyState, StepStatus,
-    DEFAULT_FRICTION_SPEED_SCALE,
+    CommandError, Computed, ConfigError, Controller, ControllerConfig, MoveError, SafetyState,
+    StepStatus, DEFAULT_FRICTION_SPEED_SCALE,
 };
 pub use estimator::{
     OnlineConfig, OnlineConfigError, OnlineEstimate, OnlineEstimator, OnlineMode, OnlineStatus,
