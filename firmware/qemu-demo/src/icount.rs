@@ -10,6 +10,7 @@
 
 use cortex_m::peripheral::syst::SystClkSource;
 use cortex_m::peripheral::SYST;
+use gearbot_fw::control::{Stage, StepProbe};
 
 /// Instructions per SysTick tick (1 ns per instruction, 25 MHz core clock).
 pub const INSTRUCTIONS_PER_TICK: u64 = 40;
@@ -57,4 +58,80 @@ pub fn per_call<F: FnMut(u32)>(reps: u32, mut f: F) -> u32 {
     let ticks = median(full).saturating_sub(median(empty));
     let instr = u64::from(ticks) * INSTRUCTIONS_PER_TICK;
     ((instr + u64::from(reps) / 2) / u64::from(reps)) as u32
+}
+
+/// Instructions per [`Stage`] of the control step, summed over the steps of
+/// a closed-loop run: a [`StepProbe`] that reads SysTick at every stage
+/// boundary. Each reading is ±1 tick (40 instructions), but the phase of
+/// the boundaries against the ticks varies from step to step, so the mean
+/// over a run is unbiased; the probe's own instructions (calibrated on an
+/// empty step, [`StageMeter::calibrate`]) are subtracted.
+pub struct StageMeter {
+    last: u32,
+    ticks: [u64; Stage::COUNT],
+    steps: u64,
+    /// Probe instructions per stage boundary ×1000 (from `calibrate`).
+    overhead_milli: u64,
+}
+
+impl StageMeter {
+    /// A meter with its overhead calibrated.
+    pub fn new() -> Self {
+        let mut m = Self {
+            last: 0,
+            ticks: [0; Stage::COUNT],
+            steps: 0,
+            overhead_milli: 0,
+        };
+        m.overhead_milli = m.calibrate();
+        m.ticks = [0; Stage::COUNT];
+        m.steps = 0;
+        m
+    }
+
+    /// The probe's own cost per stage boundary, instructions ×1000: a step
+    /// whose stages are empty, 256 times.
+    fn calibrate(&mut self) -> u64 {
+        const REPS: u64 = 256;
+        for _ in 0..REPS {
+            self.begin();
+            for s in Stage::ALL {
+                self.stage_done(core::hint::black_box(s));
+            }
+        }
+        let total: u64 = self.ticks.iter().sum();
+        total * INSTRUCTIONS_PER_TICK * 1000 / (REPS * Stage::COUNT as u64)
+    }
+
+    /// Call right before each step.
+    #[inline(always)]
+    pub fn begin(&mut self) {
+        self.steps += 1;
+        self.last = SYST::get_current();
+    }
+
+    /// Mean instructions of `stage` per step.
+    pub fn mean(&self, stage: Stage) -> u32 {
+        let t = self.ticks.get(stage as usize).copied().unwrap_or(0);
+        let milli = (t * INSTRUCTIONS_PER_TICK * 1000 / self.steps.max(1))
+            .saturating_sub(self.overhead_milli);
+        ((milli + 500) / 1000) as u32
+    }
+}
+
+impl Default for StageMeter {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl StepProbe for StageMeter {
+    #[inline(always)]
+    fn stage_done(&mut self, stage: Stage) {
+        let now = SYST::get_current();
+        if let Some(t) = self.ticks.get_mut(stage as usize) {
+            *t += u64::from(self.last.wrapping_sub(now) & MASK);
+        }
+        self.last = now;
+    }
 }

@@ -26,6 +26,7 @@ use embedded_hal::spi::SpiDevice;
 use gearbot_core::algorithm::tip_position;
 use gearbot_core::spatial::Vec3;
 use gearbot_core::{presets, Data, Model};
+use gearbot_fw::control::Stage;
 use gearbot_fw::drivers::MotorConfig;
 use gearbot_fw::hal::Counter;
 use gearbot_fw::hal::JointState;
@@ -36,6 +37,7 @@ use gearbot_fw::supervisor::{FaultSet, Observation, Supervisor, SupervisorConfig
 use gearbot_fw::telemetry::{Overflow, Sample, Telemetry};
 use gearbot_fw::trajectory::{JointMove, Profile};
 use gearbot_fw::{Controller, ControllerConfig, JointActuator, JointSensor, SafetyState};
+use qemu_demo::icount::StageMeter;
 use qemu_demo::plant::Plant;
 use qemu_demo::rig::{self, MixedSensor, Motors, Wires};
 use qemu_demo::{cp, icount, stack};
@@ -45,6 +47,15 @@ fn panic(info: &core::panic::PanicInfo) -> ! {
     hprintln!("PANIC {}", info);
     debug::exit(debug::EXIT_FAILURE);
     loop {}
+}
+
+/// `hprintln!` when `$loud` (the probed second runs print nothing).
+macro_rules! say {
+    ($loud:expr, $($t:tt)*) => {
+        if $loud {
+            hprintln!($($t)*);
+        }
+    };
 }
 
 const TRIG: &str = if cfg!(feature = "micromath") {
@@ -87,11 +98,19 @@ fn main() -> ! {
     let mut p = cortex_m::Peripherals::take().unwrap();
     icount::start(&mut p.SYST);
     hprintln!("gearbot qemu-demo: Cortex-M4F, trig {}", TRIG);
-    let r2 = planar_2r_demo();
-    let r6 = puma560_demo();
-    let ok = r2.as_ref().is_some_and(|r| r.ok) && r6.as_ref().is_some_and(|r| r.ok);
+    let r2 = planar_2r_demo(None);
+    let r6 = puma560_demo(None);
+    // The same runs again, split by stage (quiet: their results are the
+    // ones printed above, the probe only reads SysTick).
+    let (mut s2, mut s6) = (StageMeter::new(), StageMeter::new());
+    let p2 = planar_2r_demo(Some(&mut s2));
+    let p6 = puma560_demo(Some(&mut s6));
+    let ok = [&r2, &r6, &p2, &p6]
+        .iter()
+        .all(|r| r.as_ref().is_some_and(|r| r.ok));
     if let (Some(r2), Some(r6)) = (&r2, &r6) {
         measurements(r2, r6);
+        stage_counts(&s2, &s6);
         #[cfg(feature = "scaling")]
         scaling();
     }
@@ -160,7 +179,10 @@ fn motor_configs<const N: usize>(
     Some(out)
 }
 
-fn print_faults<const N: usize>(name: &str, ctl: &Controller<N>) {
+fn print_faults<const N: usize>(loud: bool, name: &str, ctl: &Controller<N>) {
+    if !loud {
+        return;
+    }
     let f = ctl.supervisor().faults();
     if f.is_empty() {
         hprintln!("{}: state {:?}, faults none", name, ctl.state());
@@ -175,10 +197,11 @@ fn print_faults<const N: usize>(name: &str, ctl: &Controller<N>) {
     }
 }
 
-fn planar_2r_demo() -> Option<Run> {
+fn planar_2r_demo(mut probe: Option<&mut StageMeter>) -> Option<Run> {
+    let loud = probe.is_none();
     const NAME: &str = "planar_2r";
     let Ok(model) = presets::planar_2r::<f32>(3) else {
-        hprintln!("{}: preset failed", NAME);
+        say!(loud, "{}: preset failed", NAME);
         return None;
     };
     let mv = presets::PLANAR_2R_MOVE;
@@ -188,10 +211,11 @@ fn planar_2r_demo() -> Option<Run> {
         ik::planar_2r(f(mv.start[0]), f(mv.start[1]), l, l, Elbow::Down),
         ik::planar_2r(f(mv.end[0]), f(mv.end[1]), l, l, Elbow::Down),
     ) else {
-        hprintln!("{}: inverse kinematics failed", NAME);
+        say!(loud, "{}: inverse kinematics failed", NAME);
         return None;
     };
-    hprintln!(
+    say!(
+        loud,
         "{}: PLANAR_2R_MOVE tip ({:.4}, {:.4}) -> ({:.4}, {:.4}) m in {:.1} s, zero jerk, elbow down",
         NAME,
         mv.start[0],
@@ -200,7 +224,8 @@ fn planar_2r_demo() -> Option<Run> {
         mv.end[1],
         mv.duration
     );
-    hprintln!(
+    say!(
+        loud,
         "{}: joints [{:.3}, {:.3}] -> [{:.3}, {:.3}] rad; 1 kHz computed torque, omega {:.0} rad/s",
         NAME,
         q0[0],
@@ -250,13 +275,13 @@ fn planar_2r_demo() -> Option<Run> {
     let Ok(mut ctl) = Controller::<2>::new(
         ControllerConfig::computed_torque(model.clone(), PERIOD, OMEGA).with_speed_noise(&noise),
     ) else {
-        hprintln!("{}: controller configuration refused", NAME);
+        say!(loud, "{}: controller configuration refused", NAME);
         return None;
     };
     // Arming needs a good reading: one disarmed step first.
     cp::gb_cp_step_2r(&mut ctl, &mut sensors, &mut drivers, 0);
     if ctl.arm().is_err() {
-        hprintln!("{}: arm refused", NAME);
+        say!(loud, "{}: arm refused", NAME);
         return None;
     }
     let move_steps = libm::roundf(f(mv.duration) / PERIOD) as u32;
@@ -273,12 +298,18 @@ fn planar_2r_demo() -> Option<Run> {
                 profile: Profile::ZeroJerk,
             };
             if ctl.push_move(m).is_err() {
-                hprintln!("{}: move refused", NAME);
+                say!(loud, "{}: move refused", NAME);
                 return None;
             }
         }
         let t0 = SYST::get_current();
-        let st = cp::gb_cp_step_2r(&mut ctl, &mut sensors, &mut drivers, elapsed);
+        let st = match probe.as_deref_mut() {
+            None => cp::gb_cp_step_2r(&mut ctl, &mut sensors, &mut drivers, elapsed),
+            Some(p) => {
+                p.begin();
+                probed_step_2r(&mut ctl, &mut sensors, &mut drivers, elapsed, p)
+            }
+        };
         elapsed = ticks_between(t0, SYST::get_current());
         meter.add(elapsed);
         let err = st.error[0].abs().max(st.error[1].abs());
@@ -299,7 +330,8 @@ fn planar_2r_demo() -> Option<Run> {
     let tip = tip_position(&model, &mut data, &plant.q, tool);
     let tip_err = libm::sqrtf((tip - target).dot(tip - target));
     let final_err = (q1[0] - plant.q[0]).abs().max((q1[1] - plant.q[1]).abs());
-    hprintln!(
+    say!(
+        loud,
         "{}: steps {}, max tracking error {:.1} mrad, at end of move {:.1} mrad, after {} ms {:.1} mrad",
         NAME,
         steps,
@@ -308,7 +340,8 @@ fn planar_2r_demo() -> Option<Run> {
         SETTLE_STEPS,
         final_err * 1e3
     );
-    hprintln!(
+    say!(
+        loud,
         "{}: final tip ({:.3}, {:.3}) m, error {:.1} mm; peak torque [{:.0}, {:.0}] N*m",
         NAME,
         tip.x,
@@ -317,14 +350,19 @@ fn planar_2r_demo() -> Option<Run> {
         peak_tau[0],
         peak_tau[1]
     );
-    print_faults(NAME, &ctl);
+    print_faults(loud, NAME, &ctl);
     let ok = ctl.state() == SafetyState::Running
         && ctl.supervisor().faults().is_empty()
         && !plant.failed
         && max_err < 5e-3
         && final_err < 1e-3
         && tip_err < TIP_TOLERANCE;
-    hprintln!("{}: {}", NAME, if ok { "ok" } else { "FAILED its limits" });
+    say!(
+        loud,
+        "{}: {}",
+        NAME,
+        if ok { "ok" } else { "FAILED its limits" }
+    );
     let step_stack = stack::peak(|| {
         black_box(cp::gb_cp_step_2r(&mut ctl, &mut sensors, &mut drivers, 0));
     });
@@ -336,15 +374,17 @@ fn planar_2r_demo() -> Option<Run> {
     })
 }
 
-fn puma560_demo() -> Option<Run> {
+fn puma560_demo(mut probe: Option<&mut StageMeter>) -> Option<Run> {
+    let loud = probe.is_none();
     const NAME: &str = "puma560";
     let Ok(model) = presets::puma560::<f32>() else {
-        hprintln!("{}: preset failed", NAME);
+        say!(loud, "{}: preset failed", NAME);
         return None;
     };
     let q0 = [0.0, -0.5, 0.5, 0.0, 0.3, 0.0];
     let q1 = [0.5, -0.2, 0.1, 0.6, -0.2, 0.8];
-    hprintln!(
+    say!(
+        loud,
         "{}: joint move [0, -0.5, 0.5, 0, 0.3, 0] -> [0.5, -0.2, 0.1, 0.6, -0.2, 0.8] rad in 1.0 s, zero jerk",
         NAME
     );
@@ -392,7 +432,7 @@ fn puma560_demo() -> Option<Run> {
     });
     let config = ControllerConfig::computed_torque(model, PERIOD, OMEGA).with_speed_noise(&noise);
     let Ok(mut ctl) = Controller::<6>::new(config) else {
-        hprintln!("{}: controller configuration refused", NAME);
+        say!(loud, "{}: controller configuration refused", NAME);
         return None;
     };
     // Arming needs a good reading: one disarmed step first. The command
@@ -405,7 +445,7 @@ fn puma560_demo() -> Option<Run> {
         && cp::gb_cp_stream_setpoint_6r(&mut ctl, gearbot_fw::trajectory::Reference::hold(q0))
             .is_err();
     if !idle || ctl.arm().is_err() {
-        hprintln!("{}: arm refused", NAME);
+        say!(loud, "{}: arm refused", NAME);
         return None;
     }
     let move_steps = 1000u32;
@@ -426,11 +466,17 @@ fn puma560_demo() -> Option<Run> {
             )
             .is_err()
         {
-            hprintln!("{}: move refused", NAME);
+            say!(loud, "{}: move refused", NAME);
             return None;
         }
         let t0 = SYST::get_current();
-        let st = cp::gb_cp_step_6r(&mut ctl, &mut sensors, &mut drivers, elapsed);
+        let st = match probe.as_deref_mut() {
+            None => cp::gb_cp_step_6r(&mut ctl, &mut sensors, &mut drivers, elapsed),
+            Some(p) => {
+                p.begin();
+                probed_step_6r(&mut ctl, &mut sensors, &mut drivers, elapsed, p)
+            }
+        };
         elapsed = ticks_between(t0, SYST::get_current());
         meter.add(elapsed);
         for e in st.error.iter() {
@@ -449,7 +495,8 @@ fn puma560_demo() -> Option<Run> {
     for (a, b) in q1.iter().zip(plant.q.iter()) {
         final_err = final_err.max((a - b).abs());
     }
-    hprintln!(
+    say!(
+        loud,
         "{}: steps {}, max tracking error {:.1} mrad, after {} ms {:.1} mrad",
         NAME,
         steps,
@@ -457,7 +504,8 @@ fn puma560_demo() -> Option<Run> {
         SETTLE_STEPS,
         final_err * 1e3
     );
-    hprintln!(
+    say!(
+        loud,
         "{}: peak torque [{:.0}, {:.0}, {:.0}, {:.1}, {:.1}, {:.1}] N*m",
         NAME,
         peak_tau[0],
@@ -467,12 +515,17 @@ fn puma560_demo() -> Option<Run> {
         peak_tau[4],
         peak_tau[5]
     );
-    print_faults(NAME, &ctl);
+    print_faults(loud, NAME, &ctl);
     let ok = ctl.state() == SafetyState::Running
         && ctl.supervisor().faults().is_empty()
         && !plant.failed
         && max_err < 10e-3;
-    hprintln!("{}: {}", NAME, if ok { "ok" } else { "FAILED its limits" });
+    say!(
+        loud,
+        "{}: {}",
+        NAME,
+        if ok { "ok" } else { "FAILED its limits" }
+    );
     let step_stack = stack::peak(|| {
         black_box(cp::gb_cp_step_6r(&mut ctl, &mut sensors, &mut drivers, 0));
     });
@@ -482,6 +535,46 @@ fn puma560_demo() -> Option<Run> {
         step_max: meter.max as u32,
         step_stack,
     })
+}
+
+/// One probed control period of the planar 2R controller (the stage split
+/// of `gb_cp_step_2r`).
+#[inline(never)]
+fn probed_step_2r(
+    ctl: &mut Controller<2>,
+    sensors: &mut [MixedSensor<'_>; 2],
+    motors: &mut [rig::Motor<'_>; 2],
+    elapsed_ticks: u32,
+    probe: &mut StageMeter,
+) -> gearbot_fw::StepStatus<2> {
+    ctl.step_with_probe(sensors, motors, elapsed_ticks, probe)
+}
+
+/// One probed control period of the 6-joint controller.
+#[inline(never)]
+fn probed_step_6r(
+    ctl: &mut Controller<6>,
+    sensors: &mut [rig::AbsSensor<'_>; 6],
+    motors: &mut [rig::Motor<'_>; 6],
+    elapsed_ticks: u32,
+    probe: &mut StageMeter,
+) -> gearbot_fw::StepStatus<6> {
+    ctl.step_with_probe(sensors, motors, elapsed_ticks, probe)
+}
+
+/// The control step's mean instructions by stage over each closed-loop
+/// run, and their sum (which differs from `control_step_mean` by the
+/// call, the status copy and the probe's calibration error).
+fn stage_counts(s2: &StageMeter, s6: &StageMeter) {
+    for (preset, s) in [("planar_2r", s2), ("puma560", s6)] {
+        let mut sum = 0;
+        for stage in Stage::ALL {
+            let n = s.mean(stage);
+            sum += n;
+            hprintln!("@icount {} {} stage_{} {}", TRIG, preset, stage.name(), n);
+        }
+        hprintln!("@icount {} {} stage_sum {}", TRIG, preset, sum);
+    }
 }
 
 /// Executed instructions of [`ModelObservers`]' work in one control step
@@ -735,10 +828,12 @@ fn driver_part_counts() {
     let mut counter = rig::MockQuadratureCounter::new(angle);
     let mocks = [
         (
-            "mock_as5047p_spi_two_frames",
+            // The three frames of one `read_angle` (DIAAGC, ANGLECOM twice).
+            "mock_as5047p_spi_three_frames",
             icount::per_call(REPS, |k| {
                 angle.set(k as f32 * 0.003);
                 let mut w = [0xFFFFu16];
+                let _ = spi.transfer_in_place(&mut w);
                 let _ = spi.transfer_in_place(&mut w);
                 let _ = black_box(spi.transfer_in_place(&mut w));
             }),
@@ -829,8 +924,9 @@ fn calibration_count() {
     hprintln!("@icount {} calibration nop_x100 {}", TRIG, nops);
 }
 
-/// Static RAM a board needs per preset: the controller (model, workspace,
-/// queue, supervisor, telemetry of 32 samples) and the drivers.
+/// Static RAM a board needs per preset: the controller with its default
+/// queue and telemetry (model, workspace, queue, supervisor, telemetry),
+/// part by part, and the drivers.
 fn ram_figures() {
     use core::mem::size_of;
     let figures = [
@@ -847,6 +943,21 @@ fn ram_figures() {
     ];
     for (what, bytes) in figures {
         hprintln!("@ram {} {} {}", TRIG, what, bytes);
+    }
+    // The controller's parts (`Controller::ram_parts`).
+    for (preset, parts) in [
+        ("planar_2r", Controller::<2>::ram_parts()),
+        ("puma560", Controller::<6>::ram_parts()),
+    ] {
+        for (part, bytes) in parts {
+            hprintln!(
+                "@ram {} {} controller_part_{} {}",
+                TRIG,
+                preset,
+                part,
+                bytes
+            );
+        }
     }
 }
 

@@ -1,6 +1,7 @@
 //! The joint controller: one [`Controller::step`] per control period.
 
 use super::modes::ControlMode;
+use super::probe::{NoProbe, Stage, StepProbe};
 use super::stop::StopRamp;
 use crate::hal::{JointActuator, JointSensor, JointState, SensorError, SensorErrorKind};
 use crate::sensing::{wrap_pi, ModelObserverConfigError, ModelObservers, StateEstimator};
@@ -218,10 +219,28 @@ pub struct StepStatus<const N: usize> {
     pub error: [f32; N],
 }
 
+/// Moves the trajectory queue of a [`Controller`] holds by default (besides
+/// the one playing).
+pub const DEFAULT_QUEUE: usize = 8;
+/// Telemetry samples a [`Controller`] keeps by default: the last 8 steps
+/// (the flight recorder's post-mortem window at 1 kHz: 8 ms). A longer
+/// record costs `size_of::<Sample<N>>()` (`16 N + 8` bytes) per sample;
+/// `L = 0` keeps none (it only counts the steps as dropped: read the last
+/// step by reference from [`Controller::measured`],
+/// [`Controller::reference`] and the [`StepStatus`] instead), and a
+/// decimation `n` records every `n`-th step ([`ControllerConfig::telemetry`]).
+pub const DEFAULT_TELEMETRY: usize = 8;
+
 /// An `N`-joint controller with a queue of `Q` moves and `L` telemetry
-/// samples. See the crate docs for an example.
+/// samples (defaults [`DEFAULT_QUEUE`], [`DEFAULT_TELEMETRY`]); its static
+/// RAM, part by part, is [`Controller::ram_parts`]. See the crate docs for
+/// an example.
 #[derive(Clone, Debug)]
-pub struct Controller<const N: usize, const Q: usize = 8, const L: usize = 32> {
+pub struct Controller<
+    const N: usize,
+    const Q: usize = DEFAULT_QUEUE,
+    const L: usize = DEFAULT_TELEMETRY,
+> {
     model: Model<f32, N>,
     data: Data<f32, N>,
     period: f32,
@@ -336,6 +355,37 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
             last_read: [f32::NAN; N],
             observer,
         })
+    }
+
+    /// The static RAM of this controller type by part, bytes (`size_of` of
+    /// each field's type; the parts add up to `size_of::<Self>()` less
+    /// padding): `model`, `data` (the dynamics workspace), `mode` (gains),
+    /// `supervisor` (its configuration, unpacked limits and counters),
+    /// `queue` (`Q` moves and the playing one), `telemetry` (`L` samples),
+    /// `observer` (the model observers, if any), `stop` (the controlled
+    /// stop's ramp), and `joints` (the per-joint state and limits of the
+    /// step itself: measured state, reference, flags, stale counters).
+    pub const fn ram_parts() -> [(&'static str, usize); 9] {
+        use core::mem::size_of;
+        let named = size_of::<Model<f32, N>>()
+            + size_of::<Data<f32, N>>()
+            + size_of::<ControlMode<N>>()
+            + size_of::<Supervisor<N>>()
+            + size_of::<SegmentQueue<N, Q>>()
+            + size_of::<Telemetry<N, L>>()
+            + size_of::<Option<ModelObservers<N>>>()
+            + size_of::<Option<StopRamp<N>>>();
+        [
+            ("model", size_of::<Model<f32, N>>()),
+            ("data", size_of::<Data<f32, N>>()),
+            ("mode", size_of::<ControlMode<N>>()),
+            ("supervisor", size_of::<Supervisor<N>>()),
+            ("queue", size_of::<SegmentQueue<N, Q>>()),
+            ("telemetry", size_of::<Telemetry<N, L>>()),
+            ("observer", size_of::<Option<ModelObservers<N>>>()),
+            ("stop", size_of::<Option<StopRamp<N>>>()),
+            ("joints", size_of::<Self>().saturating_sub(named)),
+        ]
     }
 
     /// Starts tracking: the next step holds the measured position, then plays
@@ -614,6 +664,7 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
     /// instructions, of which 440 are inverse dynamics; PUMA 560 6 260, of
     /// which 2 650 are inverse dynamics and about 730 the mock peripherals
     /// (`ci/expected/qemu-icount.txt` holds the current figures).
+    #[inline]
     pub fn step<S, A>(
         &mut self,
         sensors: &mut [S; N],
@@ -624,9 +675,28 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
         S: JointSensor,
         A: JointActuator,
     {
+        self.step_with_probe(sensors, actuators, elapsed_ticks, &mut NoProbe)
+    }
+
+    /// [`step`](Self::step), telling `probe` when each [`Stage`] ends (for
+    /// profiling: a probe that reads a cycle counter splits the step's cost
+    /// by stage). With [`NoProbe`] it is `step`.
+    pub fn step_with_probe<S, A, P>(
+        &mut self,
+        sensors: &mut [S; N],
+        actuators: &mut [A; N],
+        elapsed_ticks: u32,
+        probe: &mut P,
+    ) -> StepStatus<N>
+    where
+        S: JointSensor,
+        A: JointActuator,
+        P: StepProbe,
+    {
         self.step_count = self.step_count.wrapping_add(1);
         // 1. Sense; a failed read coasts on the last estimate.
         let sensor_error = self.sense(sensors);
+        probe.stage_done(Stage::Sense);
         // The supervisor checks the sensors' own readings (a sensor fault
         // must not hide behind the model's estimate); the law uses the
         // estimate.
@@ -639,12 +709,15 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
         }
         let q: [f32; N] = self.measured.map(|m| m.position);
         let qd: [f32; N] = self.measured.map(|m| m.velocity);
+        probe.stage_done(Stage::Estimate);
         // Drive-side inputs: supply voltage and gate-driver faults.
         let supply = self.supply.take();
         let driver_fault = self.drive_inputs(actuators, supply);
+        probe.stage_done(Stage::DriveInputs);
 
         // 2. Reference.
         let (tracking, stop_done) = self.advance_reference(&q);
+        probe.stage_done(Stage::Reference);
 
         // 3. Control law.
         let mut tau = [0.0f32; N];
@@ -655,8 +728,12 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
         let mut command_finite = true;
         if tracking {
             self.control_law(&q, &qd, &mut tau);
+        }
+        probe.stage_done(Stage::Law);
+        if tracking {
             command_finite = self.clamp_torques(&mut tau, &mut saturated);
         }
+        probe.stage_done(Stage::Clamp);
 
         // 4. Supervise.
         let setpoint_age = match (self.state, self.source) {
@@ -687,6 +764,7 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
             self.state = SafetyState::TorqueOff;
             self.stop = None;
         }
+        probe.stage_done(Stage::Supervise);
 
         // 5. Actuate.
         self.actuate(actuators, &mut tau, &qd);
@@ -694,6 +772,7 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
             let driven = matches!(self.state, SafetyState::Running | SafetyState::Stopping);
             o.applied(&tau, driven && tracking);
         }
+        probe.stage_done(Stage::Actuate);
 
         let mut error = [0.0f32; N];
         if tracking {
@@ -711,6 +790,7 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
             state: self.state,
             faults,
         });
+        probe.stage_done(Stage::Telemetry);
         StepStatus {
             state: self.state,
             tripped: tripped.map(|(f, _)| f),

@@ -1,0 +1,79 @@
+//! Stage boundaries of [`Controller::step`](super::Controller::step), for
+//! profiling: [`Controller::step_with_probe`](super::Controller::step_with_probe)
+//! calls [`StepProbe::stage_done`] after each stage, so a probe that reads a
+//! cycle counter attributes the step's cost stage by stage (the QEMU demo's
+//! `@icount ... stage_*` figures). [`NoProbe`] does nothing and compiles away:
+//! [`step`](super::Controller::step) is `step_with_probe` with it.
+
+/// The stages of one control step, in the order they run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[repr(u8)]
+pub enum Stage {
+    /// Every sensor read (the drivers' bus transfers included), the stale
+    /// check, coasting on a failed read.
+    Sense = 0,
+    /// The model observers' estimate (with [`StateEstimator::Model`](crate::sensing::StateEstimator::Model)).
+    Estimate = 1,
+    /// Supply voltage to the drives, their gate-driver fault inputs.
+    DriveInputs = 2,
+    /// The reference: the queued move's sample, a streamed set-point, or the
+    /// controlled stop's ramp.
+    Reference = 3,
+    /// The control law (inverse dynamics or gravity included).
+    Law = 4,
+    /// Torque clamp and the finiteness check of the command.
+    Clamp = 5,
+    /// The supervisor's checks and the reaction to a fault.
+    Supervise = 6,
+    /// The drive commands (or brake and disable).
+    Actuate = 7,
+    /// The tracking error, the telemetry record, the step's status.
+    Telemetry = 8,
+}
+
+impl Stage {
+    /// Number of stages.
+    pub const COUNT: usize = 9;
+    /// Every stage, in order.
+    pub const ALL: [Stage; Stage::COUNT] = [
+        Stage::Sense,
+        Stage::Estimate,
+        Stage::DriveInputs,
+        Stage::Reference,
+        Stage::Law,
+        Stage::Clamp,
+        Stage::Supervise,
+        Stage::Actuate,
+        Stage::Telemetry,
+    ];
+    /// A short snake_case name (`sense`, `law`, ...).
+    pub const fn name(self) -> &'static str {
+        match self {
+            Stage::Sense => "sense",
+            Stage::Estimate => "estimate",
+            Stage::DriveInputs => "drive_inputs",
+            Stage::Reference => "reference",
+            Stage::Law => "law",
+            Stage::Clamp => "clamp",
+            Stage::Supervise => "supervise",
+            Stage::Actuate => "actuate",
+            Stage::Telemetry => "telemetry",
+        }
+    }
+}
+
+/// Told when each [`Stage`] of a step ends.
+pub trait StepProbe {
+    /// `stage` has just ended (the next one starts now).
+    fn stage_done(&mut self, stage: Stage);
+}
+
+/// The probe that does nothing.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct NoProbe;
+
+impl StepProbe for NoProbe {
+    #[inline(always)]
+    fn stage_done(&mut self, _stage: Stage) {}
+}
