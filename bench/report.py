@@ -188,17 +188,56 @@ if icount.exists():
     parts = sorted(k for k in rows if k[0] == "icount" and k[1] == "libm" and k[2] == "part")
     if parts:
         w()
-        w("Parts of a control step (own f32 trig):")
+        w("Parts of a control step (own f32 trig), each counted alone. The")
+        w("`observer_*_update` rows are one update of the encoders' speed observer with")
+        w("its position estimate in each number format (`firmware/qemu-demo/src/observer_forms.rs`):")
+        w("gearbot-fw's `I48F16`, a plain `f32` (not exact past 2^24 counts), `I32F32`")
+        w("(`i64 ↔ f32` library calls), wrapping `i32` counts plus an `f32` fraction.")
         w()
         w("| part | instructions |")
         w("|---|---:|")
         for k in parts:
             w(f"| {k[3]} | {rows[k]:,} |")
+    stages = ("sense", "estimate", "drive_inputs", "reference", "law", "clamp", "supervise",
+              "actuate", "telemetry", "sum")
+    if all(("icount", "libm", p, f"stage_{st}") in rows for p in ("planar_2r", "puma560") for st in stages):
+        w()
+        w("The control step by stage: the mean instructions of each stage over the")
+        w("closed-loop run (`Controller::step_with_probe` with a SysTick probe, its own")
+        w("cost calibrated and subtracted; own f32 trig). `sense` includes the sensor")
+        w("drivers and the demo's mock SPI/counter, `law` inverse dynamics, `actuate` the")
+        w("motor drivers and their mock PWM; the sum differs from `control_step_mean` by")
+        w("the call and the status copy.")
+        w()
+        w("| stage | planar 2R | PUMA 560 |")
+        w("|---|---:|---:|")
+        for st in stages:
+            a = rows[("icount", "libm", "planar_2r", f"stage_{st}")]
+            b = rows[("icount", "libm", "puma560", f"stage_{st}")]
+            w(f"| {st} | {a:,} | {b:,} |")
+    parts = [k[3] for k in rows if k[:3] == ("ram", "libm", "puma560") and k[3].startswith("controller_part_")]
+    if parts:
+        w()
+        w("Controller RAM by part (`Controller::ram_parts`: `size_of` of each part, with")
+        w("the default queue of 8 moves and telemetry of 8 samples; `joints` is the")
+        w("step's own per-joint state and padding):")
+        w()
+        w("| part | planar 2R, bytes | PUMA 560, bytes |")
+        w("|---|---:|---:|")
+        for part in parts:
+            a = rows.get(("ram", "libm", "planar_2r", part))
+            b = rows[("ram", "libm", "puma560", part)]
+            w(f"| {part[len('controller_part_'):]} | {a if a is None else f'{a:,}'} | {b:,} |")
+        a = rows.get(("ram", "libm", "planar_2r", "controller_bytes"))
+        b = rows.get(("ram", "libm", "puma560", "controller_bytes"))
+        if a is not None and b is not None:
+            w(f"| **controller** (target 1,536 / 4,096) | {a:,} | {b:,} |")
     w()
     w("| memory | own f32 trig | micromath |")
     w("|---|---:|---:|")
     for kind in ("stack", "ram", "flash"):
-        for k in sorted(k for k in rows if k[0] == kind and k[1] == "libm"):
+        for k in sorted(k for k in rows if k[0] == kind and k[1] == "libm"
+                        and not k[3].startswith("controller_part_")):
             other = rows.get((kind, "micromath", k[2], k[3]))
             w(f"| {kind} {k[2]} {k[3]} (bytes) | {rows[k]:,} | {other if other is None else f'{other:,}'} |")
     sizes = {}

@@ -8,6 +8,7 @@
 
 pub mod cp;
 pub mod icount;
+pub mod observer_forms;
 pub mod plant;
 pub mod rig;
 pub mod stack;

@@ -656,6 +656,7 @@ fn measurements(r2: &Run, r6: &Run) {
     // The model-based state observer's share of a step (all joints: the
     // estimate, the disturbance compensation and the model's acceleration).
     model_observer_counts(&arm, &puma);
+    observer_form_counts();
     calibration_count();
     ram_figures();
     hprintln!("@stack {} planar_2r control_step {}", TRIG, r2.step_stack);
@@ -913,6 +914,62 @@ fn telemetry_count() {
         black_box(&mut tel);
     });
     hprintln!("@icount {} part telemetry_record_6 {}", TRIG, n);
+}
+
+/// One update of the speed observer in each number format of its position
+/// estimate (see `observer_forms`): gearbot-fw's `I48F16`
+/// [`TrackingObserver`](gearbot_fw::sensing::TrackingObserver) and the
+/// candidates, on the same ramp of counts (100 counts per period). The
+/// candidates are `#[inline(never)]`; the real one is called through a
+/// closure the same way, so each count is one call.
+fn observer_form_counts() {
+    use gearbot_fw::sensing::TrackingObserver;
+    use qemu_demo::observer_forms::{F32Counts, Gains, I32F32Counts, WrappingCountsF32Fraction};
+    let cfg = rig::observer(PERIOD);
+    let g = Gains {
+        kp: 2.0 * cfg.damping * cfg.bandwidth,
+        ki: cfg.bandwidth * cfg.bandwidth,
+        period: PERIOD,
+    };
+    let Ok(mut real) = TrackingObserver::new(cfg) else {
+        return;
+    };
+    real.update(0);
+    let (mut a, mut b, mut c) = (
+        F32Counts::new(g, 0),
+        I32F32Counts::new(g, 0),
+        WrappingCountsF32Fraction::new(g, 0),
+    );
+    let ramp = |k: u32| (k * 100) as i32;
+    let rows = [
+        (
+            "observer_i48f16_update",
+            icount::per_call(REPS, |k| {
+                black_box(real.update(i64::from(ramp(k))));
+            }),
+        ),
+        (
+            "observer_f32_update",
+            icount::per_call(REPS, |k| {
+                black_box(a.update(ramp(k)));
+            }),
+        ),
+        (
+            "observer_i32f32_update",
+            icount::per_call(REPS, |k| {
+                black_box(b.update(ramp(k)));
+            }),
+        ),
+        (
+            "observer_i32_f32_fraction_update",
+            icount::per_call(REPS, |k| {
+                black_box(c.update(ramp(k)));
+            }),
+        ),
+    ];
+    for (what, n) in rows {
+        hprintln!("@icount {} part {} {}", TRIG, what, n);
+    }
 }
 
 /// Calibration: 100 `nop`s must count as 100 instructions.
