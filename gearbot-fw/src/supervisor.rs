@@ -555,6 +555,8 @@ pub struct Supervisor<const N: usize> {
     following_steps: u32,
     setpoint_steps: u32,
     counters: [JointCounters; N],
+    /// Every joint counter is 0 (nothing was present at the last check).
+    counters_idle: bool,
     deadline: u32,
     undervoltage: u32,
     overvoltage: u32,
@@ -604,6 +606,7 @@ impl<const N: usize> Supervisor<N> {
                 .map_or(u32::MAX, |t| steps_for(t, period)),
             config,
             counters: [JointCounters::default(); N],
+            counters_idle: true,
             deadline: 0,
             undervoltage: 0,
             overvoltage: 0,
@@ -648,18 +651,14 @@ impl<const N: usize> Supervisor<N> {
     /// Runs every check on one step; returns the most severe newly tripped
     /// fault and its reaction (torque off beats controlled stop).
     ///
-    /// Kept fused (one pass over the joints, no helper per condition): it
-    /// runs every step, and splitting the per-joint loop into one call per
-    /// check costs a pass over the arrays each (`supervisor_check_6` in
-    /// `ci/expected/qemu-icount.txt`: 699 instructions for 6 joints).
-    #[allow(clippy::too_many_lines)]
+    /// The joints are swept once by a lean test that stops at the first
+    /// condition found ([`all_clear`](Self::all_clear)); only then does the
+    /// full pass build the condition masks and feed the counters
+    /// ([`joint_pass`](Self::joint_pass)), so the usual step costs one
+    /// short-circuit sweep (`supervisor_check_6` in
+    /// `ci/expected/qemu-icount.txt`, and the `supervise` stage).
     pub fn check(&mut self, obs: &Observation<'_, N>) -> Option<(Fault, Reaction)> {
-        const SENSOR: u16 = FaultKind::Sensor.bit();
         const NON_FINITE: u16 = FaultKind::NonFinite.bit();
-        const POSITION: u16 = FaultKind::PositionLimit.bit();
-        const SPEED: u16 = FaultKind::Overspeed.bit();
-        const SATURATION: u16 = FaultKind::TorqueSaturation.bit();
-        const FOLLOWING: u16 = FaultKind::FollowingError.bit();
         const SETPOINT: u16 = FaultKind::SetpointTimeout.bit();
         const DEADLINE: u16 = FaultKind::DeadlineOverrun.bit();
         const DRIVER: u16 = FaultKind::DriverFault.bit();
@@ -667,11 +666,74 @@ impl<const N: usize> Supervisor<N> {
         const OVER: u16 = FaultKind::Overvoltage.bit();
         let bit = |on: bool, b: u16| if on { b } else { 0 };
 
-        // Pass 1: every condition and counter, and the active set. `&` and
-        // `|` instead of `&&`/`||`: no branches, and a NaN fails every
-        // `x <= limit` style test, so it counts as out of range.
         let tracking = obs.q_ref.is_some();
         let q_ref = obs.q_ref.unwrap_or(obs.q);
+        let (mut active, trips, driver) = if self.all_clear(obs, tracking, q_ref) {
+            // The usual step: no joint has a condition, so the full pass
+            // would only restart every counter.
+            if !self.counters_idle {
+                self.counters = [JointCounters::default(); N];
+                self.counters_idle = true;
+            }
+            (0u16, false, false)
+        } else {
+            self.counters_idle = false;
+            self.joint_pass(obs, tracking, q_ref)
+        };
+        let command_trip = tracking & !obs.command_finite;
+        let setpoint_trip = obs
+            .setpoint_age
+            .is_some_and(|age| age >= self.setpoint_steps);
+        let over = self
+            .config
+            .deadline_ticks
+            .is_some_and(|d| obs.elapsed_ticks > d);
+        self.deadline = feed(self.deadline, over);
+        let deadline_trip = self.deadline >= self.deadline_steps;
+        let (under, over_v) = match (self.config.supply_voltage, obs.supply) {
+            (None, _) => (false, false),
+            (Some(_), None) => (true, false),
+            (Some(r), Some(v)) => (!(v >= r.min), v > r.max),
+        };
+        self.undervoltage = feed(self.undervoltage, under);
+        self.overvoltage = feed(self.overvoltage, over_v);
+        let supply = Supply {
+            under: self.undervoltage >= self.limit_steps,
+            over: self.overvoltage >= self.limit_steps,
+            driver,
+        };
+        active |= bit(command_trip, NON_FINITE)
+            | bit(setpoint_trip, SETPOINT)
+            | bit(over, DEADLINE)
+            | bit(driver, DRIVER)
+            | bit(under, UNDER)
+            | bit(over_v, OVER);
+        self.active = FaultSet(active);
+        if !(trips | command_trip | setpoint_trip | deadline_trip | supply.any()) {
+            return None;
+        }
+        self.trip_all(obs, command_trip, setpoint_trip, deadline_trip, supply)
+    }
+
+    /// The full per-joint pass, when some joint has a condition: every
+    /// condition as a mask of fault bits, the consecutive-sample counters,
+    /// whether any trips. Returns (active conditions, trips, any gate-driver
+    /// fault). `&` and `|` instead of `&&`/`||`: no branches, and a NaN
+    /// fails every `x <= limit` style test, so it counts as out of range.
+    #[inline(never)]
+    fn joint_pass(
+        &mut self,
+        obs: &Observation<'_, N>,
+        tracking: bool,
+        q_ref: &[f32; N],
+    ) -> (u16, bool, bool) {
+        const SENSOR: u16 = FaultKind::Sensor.bit();
+        const NON_FINITE: u16 = FaultKind::NonFinite.bit();
+        const POSITION: u16 = FaultKind::PositionLimit.bit();
+        const SPEED: u16 = FaultKind::Overspeed.bit();
+        const SATURATION: u16 = FaultKind::TorqueSaturation.bit();
+        const FOLLOWING: u16 = FaultKind::FollowingError.bit();
+        let bit = |on: bool, b: u16| if on { b } else { 0 };
         let mut active = 0u16;
         let mut trips = false;
         let mut driver = false;
@@ -724,39 +786,47 @@ impl<const N: usize> Supervisor<N> {
                 | bit(saturation_trip, SATURATION)
                 | bit(following_trip, FOLLOWING);
         }
-        let command_trip = tracking & !obs.command_finite;
-        let setpoint_trip = obs
-            .setpoint_age
-            .is_some_and(|age| age >= self.setpoint_steps);
-        let over = self
-            .config
-            .deadline_ticks
-            .is_some_and(|d| obs.elapsed_ticks > d);
-        self.deadline = feed(self.deadline, over);
-        let deadline_trip = self.deadline >= self.deadline_steps;
-        let (under, over_v) = match (self.config.supply_voltage, obs.supply) {
-            (None, _) => (false, false),
-            (Some(_), None) => (true, false),
-            (Some(r), Some(v)) => (!(v >= r.min), v > r.max),
-        };
-        self.undervoltage = feed(self.undervoltage, under);
-        self.overvoltage = feed(self.overvoltage, over_v);
-        let supply = Supply {
-            under: self.undervoltage >= self.limit_steps,
-            over: self.overvoltage >= self.limit_steps,
-            driver,
-        };
-        active |= bit(command_trip, NON_FINITE)
-            | bit(setpoint_trip, SETPOINT)
-            | bit(over, DEADLINE)
-            | bit(driver, DRIVER)
-            | bit(under, UNDER)
-            | bit(over_v, OVER);
-        self.active = FaultSet(active);
-        if !(trips | command_trip | setpoint_trip | deadline_trip | supply.any()) {
-            return None;
+        (active, trips, driver)
+    }
+
+    /// Whether no joint has any condition this step (and no gate driver
+    /// reports a fault): the same tests as the full pass of
+    /// [`check`](Self::check), folded into one flag, so the usual step is
+    /// one lean sweep. Exactly `present == 0 && !driver_fault` for every
+    /// joint.
+    #[inline(always)]
+    fn all_clear(&self, obs: &Observation<'_, N>, tracking: bool, q_ref: &[f32; N]) -> bool {
+        for ((((l, (err, q)), (qd, r)), sat), drv) in self
+            .limits
+            .iter()
+            .zip(obs.sensor_error.iter().zip(obs.q.iter()))
+            .zip(obs.qd.iter().zip(q_ref.iter()))
+            .zip(obs.saturated.iter())
+            .zip(obs.driver_fault.iter())
+        {
+            let (q, qd) = (*q, *qd);
+            // Short-circuit: the first condition found ends the sweep (a
+            // NaN fails every `<=` and lands in one of the branches).
+            if err.is_some()
+                || *drv
+                || (*sat & tracking)
+                || !(q.is_finite() && qd.is_finite())
+                || beyond(qd, l.speed_bits)
+                || (tracking && beyond(*r - q, l.following_bits))
+            {
+                return false;
+            }
+            if l.position_on {
+                if !(q >= l.min && q <= l.max) {
+                    return false;
+                }
+                let q_stop = q + qd * l.lookahead + qd * qd.abs() * l.half_inv_decel;
+                if tracking && !(q_stop >= l.min && q_stop <= l.max) {
+                    return false;
+                }
+            }
         }
-        self.trip_all(obs, command_trip, setpoint_trip, deadline_trip, supply)
+        true
     }
 
     /// Pass 2, only when something trips: latches every tripped fault in a
@@ -860,9 +930,97 @@ impl<const N: usize> Supervisor<N> {
         self.latched = FaultSet::EMPTY;
         self.first = None;
         self.counters = [JointCounters::default(); N];
+        self.counters_idle = true;
         self.deadline = 0;
         self.undervoltage = 0;
         self.overvoltage = 0;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The lean sweep says "clear" exactly when the full pass finds no
+    /// condition: over a grid of positions, speeds, references, flags and
+    /// both tracking states, on a joint with every limit and one without.
+    #[test]
+    fn all_clear_agrees_with_the_full_pass() {
+        let r = Range {
+            min: -1.0f32,
+            max: 1.0,
+        };
+        let mut config = SupervisorConfig::<2> {
+            position_limits: [Some(r), None],
+            speed_limits: [Some(2.0), None],
+            acceleration_limits: [None; 2],
+            torque_limits: [Some(10.0), None],
+            limit_samples: 3,
+            sensor_failures: 3,
+            stale_reads: Some(3),
+            saturation_time: Some(0.05),
+            following_error: [Some(0.1), None],
+            following_error_time: 0.05,
+            setpoint_timeout: None,
+            deadline_ticks: None,
+            deadline_overruns: 3,
+            stop_deceleration: [10.0; 2],
+            supply_voltage: None,
+            stop_hold: 0.05,
+            reactions: Reactions::default(),
+        };
+        let positions = [0.0f32, 0.99, 1.0, 1.01, -1.0, -1.5, f32::NAN, f32::INFINITY];
+        let speeds = [0.0f32, 0.5, -0.5, 1.9, 2.0, 2.5, -3.0, f32::NAN];
+        let offsets = [0.0f32, 0.05, 0.1, 0.2, -0.3, f32::NAN];
+        let mut cases = 0;
+        for joint_limits_on in [true, false] {
+            if !joint_limits_on {
+                config.position_limits = [None, Some(r)];
+                config.speed_limits = [None, Some(2.0)];
+                config.following_error = [None, Some(0.1)];
+            }
+            for &q in &positions {
+                for &qd in &speeds {
+                    for &dr in &offsets {
+                        for flags in 0..16u8 {
+                            for tracking in [false, true] {
+                                let mut s = Supervisor::new(config, 1e-3).unwrap();
+                                let err = [(flags & 1 != 0).then_some(SensorErrorKind::Bus), None];
+                                let qs = [q, 0.0];
+                                let qds = [qd, 0.0];
+                                let refs = [q + dr, 0.0];
+                                let sat = [flags & 2 != 0, false];
+                                let drv = [flags & 4 != 0, flags & 8 != 0];
+                                let obs = Observation {
+                                    sensor_error: &err,
+                                    q: &qs,
+                                    qd: &qds,
+                                    q_ref: tracking.then_some(&refs),
+                                    command_finite: true,
+                                    saturated: &sat,
+                                    setpoint_age: None,
+                                    elapsed_ticks: 0,
+                                    driver_fault: &drv,
+                                    supply: None,
+                                };
+                                let q_ref = obs.q_ref.unwrap_or(obs.q);
+                                let clear = s.all_clear(&obs, tracking, q_ref);
+                                let (_, trips, driver) = s.joint_pass(&obs, tracking, q_ref);
+                                let idle =
+                                    s.counters.iter().all(|c| *c == JointCounters::default());
+                                assert_eq!(
+                                    clear,
+                                    idle && !trips && !driver,
+                                    "q {q} qd {qd} dr {dr} flags {flags} tracking {tracking}"
+                                );
+                                cases += 1;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        assert_eq!(cases, 2 * 8 * 8 * 6 * 16 * 2);
     }
 }
