@@ -228,11 +228,11 @@ fn wrap_pi_range() {
     assert!(wrap_pi(f32::NAN).is_nan());
 }
 
-/// The observer as it was written before its 32-bit fast paths: `I48F16`
-/// throughout, `i64` float conversions. The fast paths must give the same
-/// bits everywhere, including past the `i32` ranges (huge counts, huge
-/// errors, huge steps).
-struct ReferenceObserver {
+/// The observer as it was written with an `I48F16` position estimate and
+/// `i64` float conversions throughout: the loop the whole-count + fraction
+/// form replaces. The two differ only in how finely `θ̂` is held (2⁻¹⁶
+/// counts truncated each step there, a 2⁻²⁴-count fraction here).
+struct FixedPointObserver {
     position: Option<fixed::types::I48F16>,
     velocity: f32,
     kp: f32,
@@ -240,7 +240,7 @@ struct ReferenceObserver {
     period: f32,
 }
 
-impl ReferenceObserver {
+impl FixedPointObserver {
     fn update(&mut self, measured: i64) -> f32 {
         use fixed::types::I48F16;
         let m = I48F16::saturating_from_num(measured);
@@ -256,29 +256,99 @@ impl ReferenceObserver {
     }
 }
 
+/// Counts of a shaft at `counts_per_step` counts per period, as an encoder
+/// reports them (whole counts), from `offset` on.
+fn ramp(offset: i64, counts_per_step: f64, steps: usize) -> Vec<i64> {
+    (0..steps)
+        .map(|k| offset + (k as f64 * counts_per_step).floor() as i64)
+        .collect()
+}
+
 #[test]
-fn observer_fast_paths_match_the_wide_arithmetic() {
+fn observer_matches_the_fixed_point_loop() {
     let (w, z, t) = (300.0f32, 1.0f32, 0.001f32);
-    let mut fast = TrackingObserver::new(observer(w)).unwrap();
-    let mut reference = ReferenceObserver {
+    let mut obs = TrackingObserver::new(observer(w)).unwrap();
+    let mut fixed = FixedPointObserver {
         position: None,
         velocity: 0.0,
         kp: 2.0 * z * w,
         ki: w * w,
         period: t,
     };
-    // Small motion, a jump beyond 2^15 counts (error beyond the i32 fast
-    // path), counts beyond i32, beyond I48F16's range (saturation), back.
-    let mut inputs: Vec<i64> = (0..200).map(|k| k * 37 - 1000).collect();
-    inputs.extend((0..50).map(|k| 5_000_000 + k * 100_000));
+    // A ramp at 37.3 counts per period, a jump, a reversal.
+    let mut inputs = ramp(-1000, 37.3, 300);
+    inputs.extend(ramp(50_000, -12.7, 300));
+    let mut worst = 0.0f32;
+    for (k, &m) in inputs.iter().enumerate() {
+        let a = obs.update(m);
+        let b = fixed.update(m);
+        // Relative to the 37 300 counts/s the ramp moves at.
+        worst = worst.max((a - b).abs() / 37_300.0);
+        assert!(worst < 1e-4, "sample {k}: {a} vs {b}");
+    }
+    assert!(worst > 0.0, "the two forms are not the same arithmetic");
+}
+
+/// Exact at any uptime: the loop sees only differences of whole counts
+/// (exact in `i64`) and a fraction that never grows, so the same motion
+/// gives bit-identical speed estimates at any offset: at power-up, across
+/// the `i32` boundary, after 7 days at 10 kHz of a 14-bit encoder at
+/// 100 rev/s (16 384 · 100 · 604 800 = 9.9·10¹¹ counts), at ±2⁶². (At the
+/// 7-day count an `f32` estimate would have an ulp of 65 536 counts.)
+#[test]
+fn observer_is_exact_at_any_uptime() {
+    let seven_days = 16_384i64 * 100 * 604_800;
+    let offsets = [
+        0i64,
+        i64::from(i32::MAX) - 20_000,
+        seven_days,
+        -seven_days,
+        1 << 62,
+        -(1 << 62),
+    ];
+    let reference: Vec<(u32, i64, u32)> = run_at(0);
+    for &offset in &offsets[1..] {
+        assert_eq!(run_at(offset), reference, "offset {offset}");
+    }
+    fn run_at(offset: i64) -> Vec<(u32, i64, u32)> {
+        let mut obs = TrackingObserver::new(observer(300.0)).unwrap();
+        // 163.84 counts per period (100 rev/s at 10 kHz is 163.84 too),
+        // then a stop: 20 000 updates.
+        let mut inputs = ramp(offset, 163.84, 10_000);
+        let last = *inputs.last().unwrap();
+        inputs.extend(std::iter::repeat_n(last, 10_000));
+        inputs
+            .iter()
+            .map(|&m| {
+                let v = obs.update(m);
+                let (whole, fraction) = obs.position_parts().unwrap();
+                assert!(fraction.abs() < 1.0, "fraction {fraction}");
+                (v.to_bits(), whole - offset, fraction.to_bits())
+            })
+            .collect()
+    }
+}
+
+#[test]
+fn observer_extremes_do_not_break_it() {
+    let mut obs = TrackingObserver::new(observer(300.0)).unwrap();
+    // Counts and jumps beyond i32 and to the ends of i64 (saturation),
+    // then back to small motion: no panic, and the loop recovers.
+    let mut inputs: Vec<i64> = (0..50).map(|k| 5_000_000 + k * 100_000).collect();
     inputs.extend((0..50).map(|k| (1i64 << 40) + k * 1_000_000_000));
     inputs.extend((0..20).map(|k| i64::MAX - k));
     inputs.extend((0..20).map(|k| i64::MIN + k));
-    inputs.extend((0..100).map(|k| k * 3));
-    for (k, &m) in inputs.iter().enumerate() {
-        let a = fast.update(m);
-        let b = reference.update(m);
-        assert_eq!(a.to_bits(), b.to_bits(), "sample {k}: {a} vs {b}");
-        assert_eq!(fast.position(), reference.position, "sample {k}");
+    for &m in &inputs {
+        obs.update(m);
+        let (_, fraction) = obs.position_parts().unwrap();
+        assert!(fraction.abs() < 1.0);
     }
+    obs.reset();
+    for m in ramp(0, 3.0, 2000) {
+        obs.update(m);
+    }
+    assert!((obs.rate() - 3000.0).abs() < 1.0, "{}", obs.rate());
+    // The estimate after an update is the prediction for the next sample:
+    // the last count (1999 · 3) plus one period's motion.
+    assert_eq!(obs.position_rounded(), Some(6000));
 }

@@ -917,14 +917,16 @@ fn telemetry_count() {
 }
 
 /// One update of the speed observer in each number format of its position
-/// estimate (see `observer_forms`): gearbot-fw's `I48F16`
-/// [`TrackingObserver`](gearbot_fw::sensing::TrackingObserver) and the
-/// candidates, on the same ramp of counts (100 counts per period). The
-/// candidates are `#[inline(never)]`; the real one is called through a
-/// closure the same way, so each count is one call.
+/// estimate (see `observer_forms`): gearbot-fw's
+/// [`TrackingObserver`](gearbot_fw::sensing::TrackingObserver) (`i64` whole
+/// counts and an `f32` fraction) and the candidates, on the same ramp of counts (100 counts per period). The
+/// candidates and the real one are each called through an
+/// `#[inline(never)]` function, so each count is one call.
 fn observer_form_counts() {
     use gearbot_fw::sensing::TrackingObserver;
-    use qemu_demo::observer_forms::{F32Counts, Gains, I32F32Counts, WrappingCountsF32Fraction};
+    use qemu_demo::observer_forms::{
+        F32Counts, Gains, I32F32Counts, I48F16Counts, WrappingCountsF32Fraction,
+    };
     let cfg = rig::observer(PERIOD);
     let g = Gains {
         kp: 2.0 * cfg.damping * cfg.bandwidth,
@@ -935,7 +937,8 @@ fn observer_form_counts() {
         return;
     };
     real.update(0);
-    let (mut a, mut b, mut c) = (
+    let (mut old, mut a, mut b, mut c) = (
+        I48F16Counts::new(g, 0),
         F32Counts::new(g, 0),
         I32F32Counts::new(g, 0),
         WrappingCountsF32Fraction::new(g, 0),
@@ -943,9 +946,18 @@ fn observer_form_counts() {
     let ramp = |k: u32| (k * 100) as i32;
     let rows = [
         (
+            "observer_tracking_update",
+            icount::per_call(REPS, |k| {
+                black_box(qemu_demo::observer_forms::tracking_update(
+                    &mut real,
+                    i64::from(ramp(k)),
+                ));
+            }),
+        ),
+        (
             "observer_i48f16_update",
             icount::per_call(REPS, |k| {
-                black_box(real.update(i64::from(ramp(k))));
+                black_box(old.update(i64::from(ramp(k))));
             }),
         ),
         (

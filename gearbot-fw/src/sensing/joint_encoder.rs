@@ -257,8 +257,7 @@ impl<E: MotorEncoder> JointEncoder<E> {
     /// The observer's predicted accumulated count, rounded (`None` before
     /// the first sample).
     fn predicted(&self) -> Option<i64> {
-        let p = self.observer.position()?;
-        Some(p.to_bits().saturating_add(1 << 15) >> 16)
+        self.observer.position_rounded()
     }
 
     /// Unwraps a good raw value (against the prediction after a gap).

@@ -59,13 +59,32 @@ impl core::error::Error for ObserverConfigError {}
 ///
 /// i.e. `θ̂/θ = (2ζω_n s + ω_n²) / (s² + 2ζω_n s + ω_n²)`: a type-2 loop,
 /// no steady position error on a ramp, speed lag `2ζ a / ω_n` at a
-/// constant acceleration `a`. The estimate `θ̂` is fixed point (`I48F16`
-/// counts), so the error is computed exactly however far the shaft has
-/// turned; only the small error is converted to `f32`. Discrete stability
-/// (forward Euler) needs `ω_n T < 0.83` for `ζ = 1`.
+/// constant acceleration `a`. Discrete stability (forward Euler) needs
+/// `ω_n T < 0.83` for `ζ = 1`.
+///
+/// The estimate `θ̂` is held as whole counts (`i64`) plus an `f32` fraction
+/// in `(−1, 1)`: the error `θ_meas − θ̂` is an integer difference (exact)
+/// minus the fraction, so the loop does the same arithmetic however far the
+/// shaft has turned — after 7 days at 10 kHz of a 14-bit encoder at
+/// 100 rev/s (9.9·10¹¹ counts) exactly as at power-up (`tests/sensing.rs`,
+/// `observer_is_exact_at_any_uptime`), and the fraction's resolution
+/// (2⁻²⁴ counts or finer) never degrades because the fraction never grows.
+/// It replaces an `I48F16` estimate (2⁻¹⁶ counts, truncated each step).
+/// One update on the Cortex-M4F (`observer_*_update` in
+/// `ci/expected/qemu-icount.txt`, each behind a call): this form 54
+/// instructions, the `I48F16` one with its 32-bit fast paths 65; of the
+/// forms counted beside them, a plain `f32` (24) is not exact past 2²⁴
+/// counts, `I32F32` without fast paths (123) pays `i64 ↔ f32` library
+/// calls, and `i32` wrapping counts with a fraction (31) would need the
+/// `i64` count rebuilt elsewhere for the unwrap after a gap.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TrackingObserver {
-    position: Option<I48F16>,
+    /// Whole counts of `θ̂`.
+    whole: i64,
+    /// A first sample has set the estimate.
+    started: bool,
+    /// `θ̂ −` whole counts, counts, in `(−1, 1)`.
+    fraction: f32,
     velocity: f32,
     rate: f32,
     kp: f32,
@@ -98,7 +117,9 @@ impl TrackingObserver {
             return Err(ObserverConfigError);
         }
         Ok(Self {
-            position: None,
+            whole: 0,
+            started: false,
+            fraction: 0.0,
             velocity: 0.0,
             rate: 0.0,
             kp: 2.0 * z * w,
@@ -112,25 +133,26 @@ impl TrackingObserver {
     /// by [`ObserverConfig::output`], counts/s. The first sample initializes
     /// the estimate.
     ///
-    /// Cost: 32-bit arithmetic on the hot path. The `I48F16` difference
-    /// `θ_meas − θ̂` is converted with one `i32 → f32` conversion while it is
-    /// below 2¹⁵ counts, and the position step with one `f32 → i32` while it
-    /// is below 2¹⁵ counts per period (the tracking error and motion of any
-    /// sane loop); beyond that, the same saturating `i64` route as before, so
-    /// the result is identical over the whole range.
+    /// Cost: 32-bit arithmetic on the hot path: the whole-count difference
+    /// is converted with one `i32 → f32` conversion while it is below 2³¹
+    /// counts, and the position step split into whole counts with one
+    /// `f32 → i32` while it is below 2³¹ counts per period; beyond either,
+    /// a cold route with the `i64` conversions.
     #[inline]
     pub fn update(&mut self, measured: i64) -> f32 {
-        let m = counts_to_fixed(measured);
-        let Some(p) = self.position else {
-            self.position = Some(m);
+        if !self.started {
+            self.started = true;
+            self.whole = measured;
+            self.fraction = 0.0;
             self.velocity = 0.0;
             self.rate = 0.0;
             return 0.0;
-        };
-        let e = fixed_to_f32(m.saturating_sub(p));
+        }
+        // Wrapping: exact for any difference below 2⁶³ counts.
+        let e = counts_to_f32(measured.wrapping_sub(self.whole)) - self.fraction;
         self.velocity += self.ki * e * self.period;
         let rate = self.velocity + self.kp * e;
-        self.position = Some(p.saturating_add(counts_fixed(rate * self.period)));
+        self.advance(rate * self.period);
         self.rate = rate;
         match self.output {
             SpeedOutput::Rate => rate,
@@ -142,11 +164,41 @@ impl TrackingObserver {
     /// the estimated speed); returns the speed estimate, counts/s.
     pub fn predict(&mut self) -> f32 {
         self.rate = self.velocity;
-        if let Some(p) = self.position {
-            let step = self.velocity * self.period;
-            self.position = Some(p.saturating_add(counts_fixed(step)));
+        if self.started {
+            self.advance(self.velocity * self.period);
         }
         self.velocity
+    }
+
+    /// `θ̂ += step` (counts): the whole counts of `fraction + step` move
+    /// into `whole`. `f − trunc(f)` is exact in floating point, so the
+    /// split loses nothing.
+    #[inline(always)]
+    fn advance(&mut self, step: f32) {
+        let f = self.fraction + step;
+        // |f| < 2³¹ (the bits of 2³¹ are 0x4F00_0000; NaN's exceed them):
+        // below it `f as i32` is exact truncation.
+        if f.to_bits() & 0x7FFF_FFFF < 0x4F00_0000 {
+            let k = f as i32;
+            // Wrapping: 2⁶³ counts are 5.6·10¹⁴ turns of a 14-bit encoder.
+            self.whole = self.whole.wrapping_add(i64::from(k));
+            self.fraction = f - k as f32;
+        } else {
+            self.advance_wide(f);
+        }
+    }
+
+    /// [`advance`](Self::advance) for a step of 2³¹ counts or more, ±∞ or
+    /// NaN (the position does not move on NaN; the fraction restarts at 0
+    /// whenever what is left is not a fraction).
+    #[cold]
+    #[inline(never)]
+    fn advance_wide(&mut self, f: f32) {
+        // Saturating (NaN → 0); above 2²⁴ an f32 has no fraction bits.
+        let k = f as i64;
+        self.whole = self.whole.saturating_add(k);
+        let rest = f - k as f32;
+        self.fraction = if rest.abs() < 1.0 { rest } else { 0.0 };
     }
 
     /// The integrator speed estimate `ω̂`, counts/s.
@@ -160,71 +212,64 @@ impl TrackingObserver {
         self.rate
     }
 
-    /// The position estimate, counts (`None` before the first sample).
+    /// The position estimate, counts, as `I48F16` (`None` before the first
+    /// sample; saturated beyond ±2⁴⁷ counts).
     pub fn position(&self) -> Option<I48F16> {
-        self.position
+        let whole = self.whole_counts()?;
+        let fraction = (self.fraction * 65_536.0) as i64;
+        Some(I48F16::from_bits(
+            whole.saturating_mul(1 << 16).saturating_add(fraction),
+        ))
+    }
+
+    /// The position estimate rounded to whole counts (half up; `None`
+    /// before the first sample).
+    pub fn position_rounded(&self) -> Option<i64> {
+        let whole = self.whole_counts()?;
+        Some(if self.fraction >= 0.5 {
+            whole.saturating_add(1)
+        } else if self.fraction < -0.5 {
+            whole.saturating_sub(1)
+        } else {
+            whole
+        })
+    }
+
+    /// The position estimate as whole counts and the fraction in `(−1, 1)`
+    /// left over (`None` before the first sample).
+    pub fn position_parts(&self) -> Option<(i64, f32)> {
+        Some((self.whole_counts()?, self.fraction))
+    }
+
+    fn whole_counts(&self) -> Option<i64> {
+        self.started.then_some(self.whole)
     }
 
     /// Forgets the state (the next sample re-initializes it).
     pub fn reset(&mut self) {
-        self.position = None;
+        self.started = false;
+        self.whole = 0;
+        self.fraction = 0.0;
         self.velocity = 0.0;
         self.rate = 0.0;
     }
 }
 
-/// `x` counts as `I48F16` without a panic path: `fixed`'s float conversions
-/// panic on NaN, while `f32 as i64` saturates (NaN → 0). Below 2¹⁵ counts the
-/// `f32 → i32` conversion gives the same bits in one instruction.
-#[inline]
-fn counts_fixed(x: f32) -> I48F16 {
-    let s = x * 65_536.0;
-    // 2³¹: below it `s as i32` is exact truncation, the same as `s as i64`.
-    if s.abs() < 2_147_483_648.0 {
-        I48F16::from_bits(i64::from(s as i32))
-    } else {
-        counts_fixed_wide(s)
+/// `d as f32`: one `i32 → f32` conversion (round to nearest) while `d` fits
+/// in `i32`; the same value as the `i64` conversion, which is a library
+/// call on the Cortex-M.
+#[inline(always)]
+fn counts_to_f32(d: i64) -> f32 {
+    match i32::try_from(d) {
+        Ok(d) => d as f32,
+        Err(_) => counts_to_f32_wide(d),
     }
 }
 
-// The wide routes are out of line and cold, so that the compiler does not
-// evaluate them speculatively next to the fast ones (`i64 ↔ f32` are
-// library calls on the Cortex-M).
+// The wide route is out of line and cold, so that the compiler does not
+// evaluate it speculatively next to the fast one.
 #[cold]
 #[inline(never)]
-fn counts_fixed_wide(s: f32) -> I48F16 {
-    I48F16::from_bits(s as i64)
-}
-
-/// `I48F16::saturating_from_num(counts)`: a shift while `counts` fits in
-/// `i32` (2³¹ counts, 1.3·10⁵ turns of a 14-bit encoder).
-#[inline]
-fn counts_to_fixed(counts: i64) -> I48F16 {
-    match i32::try_from(counts) {
-        Ok(c) => I48F16::from_bits(i64::from(c) << 16),
-        Err(_) => counts_to_fixed_wide(counts),
-    }
-}
-
-#[cold]
-#[inline(never)]
-fn counts_to_fixed_wide(counts: i64) -> I48F16 {
-    I48F16::saturating_from_num(counts)
-}
-
-/// `x.saturating_to_num::<f32>()`: one `i32 → f32` conversion (round to
-/// nearest, exact scaling by 2⁻¹⁶) while the bits fit in `i32`, i.e. below
-/// 2¹⁵ counts.
-#[inline]
-fn fixed_to_f32(x: I48F16) -> f32 {
-    match i32::try_from(x.to_bits()) {
-        Ok(b) => b as f32 * (1.0 / 65_536.0),
-        Err(_) => fixed_to_f32_wide(x),
-    }
-}
-
-#[cold]
-#[inline(never)]
-fn fixed_to_f32_wide(x: I48F16) -> f32 {
-    x.saturating_to_num()
+fn counts_to_f32_wide(d: i64) -> f32 {
+    d as f32
 }
