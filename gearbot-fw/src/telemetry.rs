@@ -25,6 +25,27 @@ pub struct Sample<const N: usize> {
     pub faults: FaultSet,
 }
 
+/// One control step by reference, for [`Telemetry::record_ref`]: the
+/// arrays are copied once, straight into the ring slot, and only when the
+/// step is due (with a decimation, most steps copy nothing).
+#[derive(Clone, Copy, Debug)]
+pub struct SampleRef<'a, const N: usize> {
+    /// Step number (wraps).
+    pub step: u32,
+    /// Measured position, rad.
+    pub q: &'a [f32; N],
+    /// Estimated speed, rad/s.
+    pub qd: &'a [f32; N],
+    /// Reference position, rad.
+    pub q_ref: &'a [f32; N],
+    /// Commanded joint torque, N·m.
+    pub tau: &'a [f32; N],
+    /// Safety state after the step.
+    pub state: SafetyState,
+    /// Latched faults after the step.
+    pub faults: FaultSet,
+}
+
 /// What a full buffer does with a new sample.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
@@ -100,14 +121,38 @@ impl<const N: usize, const CAP: usize> Telemetry<N, CAP> {
     /// Records `sample` if its step is due (`step % decimation == 0`).
     #[inline]
     pub fn record(&mut self, sample: Sample<N>) {
+        if let Some(slot) = self.due_slot(sample.step) {
+            *slot = sample;
+        }
+    }
+
+    /// [`record`](Self::record) from references: the arrays are copied
+    /// into the ring slot directly, and not at all when the step is not due.
+    #[inline]
+    pub fn record_ref(&mut self, sample: &SampleRef<'_, N>) {
+        if let Some(slot) = self.due_slot(sample.step) {
+            slot.step = sample.step;
+            slot.q = *sample.q;
+            slot.qd = *sample.qd;
+            slot.q_ref = *sample.q_ref;
+            slot.tau = *sample.tau;
+            slot.state = sample.state;
+            slot.faults = sample.faults;
+        }
+    }
+
+    /// The slot a sample of step `step` goes to, if it is due and not
+    /// refused (a full flight recorder drops its oldest).
+    #[inline(always)]
+    fn due_slot(&mut self, step: u32) -> Option<&mut Sample<N>> {
         // Every step at the default decimation: no division then.
-        if self.decimation.get() != 1 && sample.step % self.decimation != 0 {
-            return;
+        if self.decimation.get() != 1 && step % self.decimation != 0 {
+            return None;
         }
         let at = if self.len == CAP {
             self.dropped = self.dropped.saturating_add(1);
             match self.overflow {
-                Overflow::Refuse => return,
+                Overflow::Refuse => return None,
                 Overflow::OverwriteOldest => {
                     // The oldest slot becomes the newest.
                     let at = self.head;
@@ -119,9 +164,7 @@ impl<const N: usize, const CAP: usize> Telemetry<N, CAP> {
             self.len += 1;
             self.index(self.len - 1)
         };
-        if let Some(slot) = self.slots.get_mut(at) {
-            *slot = sample;
-        }
+        self.slots.get_mut(at)
     }
 
     /// The oldest sample, removed.

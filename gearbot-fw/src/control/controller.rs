@@ -10,7 +10,7 @@ use crate::supervisor::{
     steps_for, Fault, FaultKind, FaultSet, Observation, Reaction, Supervisor, SupervisorConfig,
     SupervisorConfigError,
 };
-use crate::telemetry::{Overflow, Sample, Telemetry};
+use crate::telemetry::{Overflow, SampleRef, Telemetry};
 use crate::trajectory::{JointMove, Profile, PushError, Reference, SegmentQueue};
 use gearbot_core::algorithm::{crba, gravity_torques, inverse_dynamics};
 use gearbot_core::model::{JointKind, Payload};
@@ -781,12 +781,12 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
             }
         }
         let faults = self.supervisor.faults();
-        self.telemetry.record(Sample {
+        self.telemetry.record_ref(&SampleRef {
             step: self.step_count,
-            q,
-            qd,
-            q_ref: self.reference.q,
-            tau,
+            q: &q,
+            qd: &qd,
+            q_ref: &self.reference.q,
+            tau: &tau,
             state: self.state,
             faults,
         });

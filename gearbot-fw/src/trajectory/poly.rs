@@ -153,22 +153,29 @@ impl<const N: usize> JointMove<N> {
         let rest = (self.duration - t) * inv_t;
         let from_end = rest < 0.5;
         let b = self.profile.blend(if from_end { rest } else { t * inv_t });
+        // The blend's factors once for every joint; from the end, the
+        // position is `e − d·s` (negation is exact, so `e + d·(−s)` is
+        // the same number) and the acceleration changes sign.
+        let (base, sign) = if from_end {
+            (&self.target, -1.0f32)
+        } else {
+            (start, 1.0f32)
+        };
+        let ks = sign * b.s;
+        let kd = b.ds * inv_t;
+        let kdd = sign * b.dds * inv_t * inv_t;
         let mut r = Reference::hold(*start);
-        for (((q, qd), qdd), (&s, &e)) in
+        for ((((q, qd), qdd), (&s, &e)), &o) in
             r.q.iter_mut()
                 .zip(r.qd.iter_mut())
                 .zip(r.qdd.iter_mut())
                 .zip(start.iter().zip(self.target.iter()))
+                .zip(base.iter())
         {
             let d = e - s;
-            if from_end {
-                *q = e - d * b.s;
-                *qdd = -(d * b.dds * inv_t * inv_t);
-            } else {
-                *q = s + d * b.s;
-                *qdd = d * b.dds * inv_t * inv_t;
-            }
-            *qd = d * b.ds * inv_t;
+            *q = o + d * ks;
+            *qd = d * kd;
+            *qdd = d * kdd;
         }
         r
     }
