@@ -660,10 +660,13 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
     /// path. Cost: one inverse-dynamics call (computed torque) or one gravity
     /// call (gravity PD), plus O(N). Measured on the emulated Cortex-M4F
     /// (`scripts/target.sh qemu`, libm trig, mean over a closed-loop move,
-    /// the demo's mock SPI/counter/PWM included): planar 2R 1 723
-    /// instructions, of which 440 are inverse dynamics; PUMA 560 6 260, of
-    /// which 2 650 are inverse dynamics and about 730 the mock peripherals
-    /// (`ci/expected/qemu-icount.txt` holds the current figures).
+    /// the demo's drivers and mock SPI/counter/PWM included): planar 2R
+    /// 2 071 instructions, of which 440 are inverse dynamics; PUMA 560
+    /// 7 273, of which 2 650 are inverse dynamics, 2 124 the six AS5047P
+    /// reads (1 008 of them mock SPI) and 840 the six motor commands. The
+    /// split by [`Stage`] is [`step_with_probe`](Self::step_with_probe)'s
+    /// (`stage_*` in `ci/expected/qemu-icount.txt`, which holds the
+    /// current figures).
     #[inline]
     pub fn step<S, A>(
         &mut self,
