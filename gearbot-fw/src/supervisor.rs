@@ -652,9 +652,8 @@ impl<const N: usize> Supervisor<N> {
     /// fault and its reaction (torque off beats controlled stop).
     ///
     /// The joints are swept once by a lean test that stops at the first
-    /// condition found ([`all_clear`](Self::all_clear)); only then does the
-    /// full pass build the condition masks and feed the counters
-    /// ([`joint_pass`](Self::joint_pass)), so the usual step costs one
+    /// condition found; only then does a full pass build the condition
+    /// masks and feed the counters, so the usual step costs one
     /// short-circuit sweep (`supervisor_check_6` in
     /// `ci/expected/qemu-icount.txt`, and the `supervise` stage).
     pub fn check(&mut self, obs: &Observation<'_, N>) -> Option<(Fault, Reaction)> {
