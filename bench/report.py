@@ -198,16 +198,16 @@ if icount.exists():
         w("|---|---:|")
         for k in parts:
             w(f"| {k[3]} | {rows[k]:,} |")
-    stages = ("sense", "estimate", "drive_inputs", "reference", "law", "clamp", "supervise",
-              "actuate", "telemetry", "sum")
+    stages = ("sense", "estimate", "drive_inputs", "reference", "law", "dynamics", "clamp",
+              "supervise", "actuate", "telemetry", "sum")
     if all(("icount", "libm", p, f"stage_{st}") in rows for p in ("planar_2r", "puma560") for st in stages):
         w()
         w("The control step by stage: the mean instructions of each stage over the")
         w("closed-loop run (`Controller::step_with_probe` with a SysTick probe, its own")
         w("cost calibrated and subtracted; own f32 trig). `sense` includes the sensor")
-        w("drivers and the demo's mock SPI/counter, `law` inverse dynamics, `actuate` the")
-        w("motor drivers and their mock PWM; the sum differs from `control_step_mean` by")
-        w("the call and the status copy.")
+        w("drivers and the demo's mock SPI/counter, `dynamics` the law's inverse-dynamics")
+        w("call, `actuate` the motor drivers and their mock PWM; the sum differs from")
+        w("`control_step_mean` by the call and the status copy.")
         w()
         w("| stage | planar 2R | PUMA 560 |")
         w("|---|---:|---:|")

@@ -91,6 +91,8 @@ struct Run {
     step_max: u32,
     /// Stack peak of one step, bytes.
     step_stack: usize,
+    /// The controller's friction law (sized from the sensors' speed noise).
+    friction: gearbot_core::CoulombModel<f32>,
 }
 
 #[entry]
@@ -272,9 +274,10 @@ fn planar_2r_demo(mut probe: Option<&mut StageMeter>) -> Option<Run> {
         JointEncoderConfig::from_model(&model, j, cpr, rig::observer(PERIOD))
             .map_or(f32::NAN, |c| c.speed_noise())
     });
-    let Ok(mut ctl) = Controller::<2>::new(
-        ControllerConfig::computed_torque(model.clone(), PERIOD, OMEGA).with_speed_noise(&noise),
-    ) else {
+    let config =
+        ControllerConfig::computed_torque(model.clone(), PERIOD, OMEGA).with_speed_noise(&noise);
+    let friction = config.friction;
+    let Ok(mut ctl) = Controller::<2>::new(config) else {
         say!(loud, "{}: controller configuration refused", NAME);
         return None;
     };
@@ -371,6 +374,7 @@ fn planar_2r_demo(mut probe: Option<&mut StageMeter>) -> Option<Run> {
         step_mean: meter.mean(),
         step_max: meter.max as u32,
         step_stack,
+        friction,
     })
 }
 
@@ -431,6 +435,7 @@ fn puma560_demo(mut probe: Option<&mut StageMeter>) -> Option<Run> {
         .map_or(f32::NAN, |c| c.speed_noise())
     });
     let config = ControllerConfig::computed_torque(model, PERIOD, OMEGA).with_speed_noise(&noise);
+    let friction = config.friction;
     let Ok(mut ctl) = Controller::<6>::new(config) else {
         say!(loud, "{}: controller configuration refused", NAME);
         return None;
@@ -534,6 +539,7 @@ fn puma560_demo(mut probe: Option<&mut StageMeter>) -> Option<Run> {
         step_mean: meter.mean(),
         step_max: meter.max as u32,
         step_stack,
+        friction,
     })
 }
 
@@ -647,6 +653,7 @@ fn measurements(r2: &Run, r6: &Run) {
         return;
     };
     algorithm_counts(&arm, &puma);
+    law_friction_counts(&arm, &puma, r2, r6);
     control_step_counts(r2, r6);
     driver_part_counts();
     trajectory_part_count();
@@ -759,6 +766,46 @@ fn algorithm_counts(arm: &Model<f32, 2>, puma: &Model<f32, 6>) {
         black_box(&y6);
     });
     hprintln!("@icount {} puma560 regressor {}", TRIG, n);
+}
+
+/// Inverse dynamics with the controllers' own friction law (the `Smooth`
+/// velocity scale sized from the sensors' speed noise, 0.1–1 rad/s), where
+/// `inverse_dynamics` above uses `cp::COULOMB` (0.01 rad/s): at the
+/// speeds of the counted states the tanh of the narrow scale saturates, the
+/// wide one's does not, so this is the cost the `law` stage sees.
+fn law_friction_counts(arm: &Model<f32, 2>, puma: &Model<f32, 6>, r2: &Run, r6: &Run) {
+    let mut d2 = Data::<f32, 2>::new();
+    let mut d6 = Data::<f32, 6>::new();
+    let n2 = icount::per_call(REPS, |k| {
+        black_box(*gearbot_core::algorithm::inverse_dynamics(
+            arm,
+            &mut d2,
+            &q2(k),
+            &V2,
+            &V2,
+            r2.friction,
+        ));
+    });
+    let n6 = icount::per_call(REPS, |k| {
+        black_box(*gearbot_core::algorithm::inverse_dynamics(
+            puma,
+            &mut d6,
+            &q6(k),
+            &V6,
+            &V6,
+            r6.friction,
+        ));
+    });
+    hprintln!(
+        "@icount {} planar_2r inverse_dynamics_controller_friction {}",
+        TRIG,
+        n2
+    );
+    hprintln!(
+        "@icount {} puma560 inverse_dynamics_controller_friction {}",
+        TRIG,
+        n6
+    );
 }
 
 /// The closed-loop runs' control-step means and maxima.

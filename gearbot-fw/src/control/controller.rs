@@ -730,7 +730,7 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
         // Only read by the supervisor while tracking.
         let mut command_finite = true;
         if tracking {
-            self.control_law(&q, &qd, &mut tau);
+            self.control_law(&q, &qd, &mut tau, probe);
         }
         probe.stage_done(Stage::Law);
         if tracking {
@@ -1056,7 +1056,13 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
         )
     }
 
-    fn control_law(&mut self, q: &[f32; N], qd: &[f32; N], tau: &mut [f32; N]) {
+    fn control_law<P: StepProbe>(
+        &mut self,
+        q: &[f32; N],
+        qd: &[f32; N],
+        tau: &mut [f32; N],
+        probe: &mut P,
+    ) {
         let r = &self.reference;
         let mut q_dyn = *q;
         for (x, rev) in q_dyn.iter_mut().zip(self.revolute.iter()) {
@@ -1083,18 +1089,22 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
                 if let Some(o) = &self.observer {
                     o.compensate(&mut qdd);
                 }
+                probe.stage_done(Stage::Law);
                 *tau =
                     *inverse_dynamics(&self.model, &mut self.data, &q_dyn, qd, &qdd, self.friction);
+                probe.stage_done(Stage::Dynamics);
                 if let Some(o) = &mut self.observer {
                     o.commanded(&qdd, tau);
                 }
             }
             ControlMode::GravityPd(g) | ControlMode::Pd(g) => {
+                probe.stage_done(Stage::Law);
                 let grav = if matches!(self.mode, ControlMode::GravityPd(_)) {
                     *gravity_torques(&self.model, &mut self.data, &q_dyn)
                 } else {
                     [0.0; N]
                 };
+                probe.stage_done(Stage::Dynamics);
                 for (i, t) in tau.iter_mut().enumerate() {
                     let (Some(rq), Some(rqd), Some(mq), Some(mqd), Some(kp), Some(kd), Some(gg)) = (
                         r.q.get(i),

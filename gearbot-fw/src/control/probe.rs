@@ -20,21 +20,25 @@ pub enum Stage {
     /// The reference: the queued move's sample, a streamed set-point, or the
     /// controlled stop's ramp.
     Reference = 3,
-    /// The control law (inverse dynamics or gravity included).
+    /// The control law around the dynamics: the feedback terms, the
+    /// angle wrap, the observer's compensation and bookkeeping.
     Law = 4,
+    /// The model call of the law: inverse dynamics (computed torque) or
+    /// gravity (gravity PD).
+    Dynamics = 5,
     /// Torque clamp and the finiteness check of the command.
-    Clamp = 5,
+    Clamp = 6,
     /// The supervisor's checks and the reaction to a fault.
-    Supervise = 6,
+    Supervise = 7,
     /// The drive commands (or brake and disable).
-    Actuate = 7,
+    Actuate = 8,
     /// The tracking error, the telemetry record, the step's status.
-    Telemetry = 8,
+    Telemetry = 9,
 }
 
 impl Stage {
     /// Number of stages.
-    pub const COUNT: usize = 9;
+    pub const COUNT: usize = 10;
     /// Every stage, in order.
     pub const ALL: [Stage; Stage::COUNT] = [
         Stage::Sense,
@@ -42,6 +46,7 @@ impl Stage {
         Stage::DriveInputs,
         Stage::Reference,
         Stage::Law,
+        Stage::Dynamics,
         Stage::Clamp,
         Stage::Supervise,
         Stage::Actuate,
@@ -55,6 +60,7 @@ impl Stage {
             Stage::DriveInputs => "drive_inputs",
             Stage::Reference => "reference",
             Stage::Law => "law",
+            Stage::Dynamics => "dynamics",
             Stage::Clamp => "clamp",
             Stage::Supervise => "supervise",
             Stage::Actuate => "actuate",
@@ -63,7 +69,9 @@ impl Stage {
     }
 }
 
-/// Told when each [`Stage`] of a step ends.
+/// Told when each [`Stage`] of a step ends (a stage may end more than
+/// once in a step: [`Stage::Law`] is told before and after
+/// [`Stage::Dynamics`]; a probe adds up the time since the last call).
 pub trait StepProbe {
     /// `stage` has just ended (the next one starts now).
     fn stage_done(&mut self, stage: Stage);
