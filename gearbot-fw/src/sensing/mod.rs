@@ -28,7 +28,10 @@ pub use observer::{ObserverConfig, ObserverConfigError, SpeedOutput, TrackingObs
 /// ```
 pub fn wrap_pi(x: f32) -> f32 {
     use core::f32::consts::{PI, TAU};
-    if x > -PI && x <= PI {
+    // |x| < π as one integer compare of the magnitude bits (IEEE order of
+    // non-negative floats is the order of their bits; NaN's exceed π's):
+    // most calls end here. ±π and beyond take the general route.
+    if x.to_bits() & 0x7FFF_FFFF < PI.to_bits() {
         return x;
     }
     let turns = libm::floorf((x + PI) / TAU);
