@@ -1,6 +1,7 @@
 //! The joint controller: one [`Controller::step`] per control period.
 
 use super::modes::ControlMode;
+use super::probe::{NoProbe, Stage, StepProbe};
 use super::stop::StopRamp;
 use crate::hal::{JointState, SensorErrorKind};
 use crate::joints::{JointActuators, JointSensors, SensorReading};
@@ -10,7 +11,7 @@ use crate::supervisor::{
     steps_for, Fault, FaultKind, FaultSet, Observation, Reaction, Supervisor, SupervisorConfig,
     SupervisorConfigError,
 };
-use crate::telemetry::{Overflow, Sample, Telemetry};
+use crate::telemetry::{Overflow, SampleRef, Telemetry};
 use crate::trajectory::{JointMove, Profile, PushError, Reference, SegmentQueue};
 use gearbot_core::algorithm::{crba, gravity_torques, inverse_dynamics};
 use gearbot_core::model::{JointKind, Payload};
@@ -248,10 +249,28 @@ impl<const N: usize> Computed<N> {
     }
 }
 
+/// Moves the trajectory queue of a [`Controller`] holds by default (besides
+/// the one playing).
+pub const DEFAULT_QUEUE: usize = 8;
+/// Telemetry samples a [`Controller`] keeps by default: the last 8 steps
+/// (the flight recorder's post-mortem window at 1 kHz: 8 ms). A longer
+/// record costs `size_of::<Sample<N>>()` (`16 N + 8` bytes) per sample;
+/// `L = 0` keeps none (it only counts the steps as dropped: read the last
+/// step by reference from [`Controller::measured`],
+/// [`Controller::reference`] and the [`StepStatus`] instead), and a
+/// decimation `n` records every `n`-th step ([`ControllerConfig::telemetry`]).
+pub const DEFAULT_TELEMETRY: usize = 8;
+
 /// An `N`-joint controller with a queue of `Q` moves and `L` telemetry
-/// samples. See the crate docs for an example.
+/// samples (defaults [`DEFAULT_QUEUE`], [`DEFAULT_TELEMETRY`]); its static
+/// RAM, part by part, is [`Controller::ram_parts`]. See the crate docs for
+/// an example.
 #[derive(Clone, Debug)]
-pub struct Controller<const N: usize, const Q: usize = 8, const L: usize = 32> {
+pub struct Controller<
+    const N: usize,
+    const Q: usize = DEFAULT_QUEUE,
+    const L: usize = DEFAULT_TELEMETRY,
+> {
     model: Model<f32, N>,
     data: Data<f32, N>,
     period: f32,
@@ -366,6 +385,37 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
             last_read: [f32::NAN; N],
             observer,
         })
+    }
+
+    /// The static RAM of this controller type by part, bytes (`size_of` of
+    /// each field's type; the parts add up to `size_of::<Self>()` less
+    /// padding): `model`, `data` (the dynamics workspace), `mode` (gains),
+    /// `supervisor` (its configuration, unpacked limits and counters),
+    /// `queue` (`Q` moves and the playing one), `telemetry` (`L` samples),
+    /// `observer` (the model observers, if any), `stop` (the controlled
+    /// stop's ramp), and `joints` (the per-joint state and limits of the
+    /// step itself: measured state, reference, flags, stale counters).
+    pub const fn ram_parts() -> [(&'static str, usize); 9] {
+        use core::mem::size_of;
+        let named = size_of::<Model<f32, N>>()
+            + size_of::<Data<f32, N>>()
+            + size_of::<ControlMode<N>>()
+            + size_of::<Supervisor<N>>()
+            + size_of::<SegmentQueue<N, Q>>()
+            + size_of::<Telemetry<N, L>>()
+            + size_of::<Option<ModelObservers<N>>>()
+            + size_of::<Option<StopRamp<N>>>();
+        [
+            ("model", size_of::<Model<f32, N>>()),
+            ("data", size_of::<Data<f32, N>>()),
+            ("mode", size_of::<ControlMode<N>>()),
+            ("supervisor", size_of::<Supervisor<N>>()),
+            ("queue", size_of::<SegmentQueue<N, Q>>()),
+            ("telemetry", size_of::<Telemetry<N, L>>()),
+            ("observer", size_of::<Option<ModelObservers<N>>>()),
+            ("stop", size_of::<Option<StopRamp<N>>>()),
+            ("joints", size_of::<Self>().saturating_sub(named)),
+        ]
     }
 
     /// Starts tracking: the next step holds the measured position, then plays
@@ -646,10 +696,14 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
     /// path. Cost: one inverse-dynamics call (computed torque) or one gravity
     /// call (gravity PD), plus O(N). Measured on the emulated Cortex-M4F
     /// (`scripts/target.sh qemu`, libm trig, mean over a closed-loop move,
-    /// the demo's mock SPI/counter/PWM included): planar 2R 1 723
-    /// instructions, of which 440 are inverse dynamics; PUMA 560 6 260, of
-    /// which 2 650 are inverse dynamics and about 730 the mock peripherals
-    /// (`ci/expected/qemu-icount.txt` holds the current figures).
+    /// the demo's drivers and mock SPI/counter/PWM included): planar 2R
+    /// 2 071 instructions, of which 440 are inverse dynamics; PUMA 560
+    /// 7 273, of which 2 650 are inverse dynamics, 2 124 the six AS5047P
+    /// reads (1 008 of them mock SPI) and 840 the six motor commands. The
+    /// split by [`Stage`] is [`step_with_probe`](Self::step_with_probe)'s
+    /// (`stage_*` in `ci/expected/qemu-icount.txt`, which holds the
+    /// current figures).
+    #[inline]
     pub fn step<S, A>(
         &mut self,
         sensors: &mut S,
@@ -660,8 +714,27 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
         S: JointSensors<N>,
         A: JointActuators<N>,
     {
-        let computed = self.compute_from(|j| sensors.read_joint(j), actuators, elapsed_ticks);
-        self.drive_and_record(actuators, computed)
+        self.step_with_probe(sensors, actuators, elapsed_ticks, &mut NoProbe)
+    }
+
+    /// [`step`](Self::step), telling `probe` when each [`Stage`] ends (for
+    /// profiling: a probe that reads a cycle counter splits the step's cost
+    /// by stage). With [`NoProbe`] it is `step`.
+    pub fn step_with_probe<S, A, P>(
+        &mut self,
+        sensors: &mut S,
+        actuators: &mut A,
+        elapsed_ticks: u32,
+        probe: &mut P,
+    ) -> StepStatus<N>
+    where
+        S: JointSensors<N>,
+        A: JointActuators<N>,
+        P: StepProbe,
+    {
+        let computed =
+            self.compute_from(|j| sensors.read_joint(j), actuators, elapsed_ticks, probe);
+        self.drive_and_record(actuators, computed, probe)
     }
 
     /// Step, part 1 of 3: reads every sensor, joint 0 first
@@ -697,6 +770,7 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
             },
             actuators,
             elapsed_ticks,
+            &mut NoProbe,
         )
     }
 
@@ -721,20 +795,22 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
             self.react(Reaction::TorqueOff);
             computed.tripped = computed.tripped.or(Some(stale));
         }
-        self.drive_and_record(actuators, computed)
+        self.drive_and_record(actuators, computed, &mut NoProbe)
     }
 
     /// Parts 1 (through `read`) and 2 of the step.
     #[inline(always)]
-    fn compute_from<A: JointActuators<N>>(
+    fn compute_from<A: JointActuators<N>, P: StepProbe>(
         &mut self,
         read: impl FnMut(usize) -> SensorReading,
         actuators: &mut A,
         elapsed_ticks: u32,
+        probe: &mut P,
     ) -> Computed<N> {
         self.step_count = self.step_count.wrapping_add(1);
         // 1. Sense; a failed read coasts on the last estimate.
         let sensor_error = self.ingest(read);
+        probe.stage_done(Stage::Sense);
         // The supervisor checks the sensors' own readings (a sensor fault
         // must not hide behind the model's estimate); the law uses the
         // estimate.
@@ -747,12 +823,15 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
         }
         let q: [f32; N] = self.measured.map(|m| m.position);
         let qd: [f32; N] = self.measured.map(|m| m.velocity);
+        probe.stage_done(Stage::Estimate);
         // Drive-side inputs: supply voltage and gate-driver faults.
         let supply = self.supply.take();
         let driver_fault = actuators.drive_inputs(supply);
+        probe.stage_done(Stage::DriveInputs);
 
         // 2. Reference.
         let (tracking, stop_done) = self.advance_reference(&q);
+        probe.stage_done(Stage::Reference);
 
         // 3. Control law.
         let mut tau = [0.0f32; N];
@@ -762,9 +841,13 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
         // Only read by the supervisor while tracking.
         let mut command_finite = true;
         if tracking {
-            self.control_law(&q, &qd, &mut tau);
+            self.control_law(&q, &qd, &mut tau, probe);
+        }
+        probe.stage_done(Stage::Law);
+        if tracking {
             command_finite = self.clamp_torques(&mut tau, &mut saturated);
         }
+        probe.stage_done(Stage::Clamp);
 
         // 4. Supervise.
         let setpoint_age = match (self.state, self.source) {
@@ -795,6 +878,7 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
             self.state = SafetyState::TorqueOff;
             self.stop = None;
         }
+        probe.stage_done(Stage::Supervise);
 
         Computed {
             step: self.step_count,
@@ -806,10 +890,11 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
 
     /// Part 3 of the step: drive, feed the observer, record.
     #[inline(always)]
-    fn drive_and_record<A: JointActuators<N>>(
+    fn drive_and_record<A: JointActuators<N>, P: StepProbe>(
         &mut self,
         actuators: &mut A,
         computed: Computed<N>,
+        probe: &mut P,
     ) -> StepStatus<N> {
         let Computed {
             tracking,
@@ -825,6 +910,7 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
             let driven = matches!(self.state, SafetyState::Running | SafetyState::Stopping);
             o.applied(&tau, driven && tracking);
         }
+        probe.stage_done(Stage::Actuate);
 
         let mut error = [0.0f32; N];
         if tracking {
@@ -833,15 +919,16 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
             }
         }
         let faults = self.supervisor.faults();
-        self.telemetry.record(Sample {
+        self.telemetry.record_ref(&SampleRef {
             step: self.step_count,
-            q,
-            qd,
-            q_ref: self.reference.q,
-            tau,
+            q: &q,
+            qd: &qd,
+            q_ref: &self.reference.q,
+            tau: &tau,
             state: self.state,
             faults,
         });
+        probe.stage_done(Stage::Telemetry);
         StepStatus {
             state: self.state,
             tripped,
@@ -1075,7 +1162,13 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
         )
     }
 
-    fn control_law(&mut self, q: &[f32; N], qd: &[f32; N], tau: &mut [f32; N]) {
+    fn control_law<P: StepProbe>(
+        &mut self,
+        q: &[f32; N],
+        qd: &[f32; N],
+        tau: &mut [f32; N],
+        probe: &mut P,
+    ) {
         let r = &self.reference;
         let mut q_dyn = *q;
         for (x, rev) in q_dyn.iter_mut().zip(self.revolute.iter()) {
@@ -1102,18 +1195,22 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
                 if let Some(o) = &self.observer {
                     o.compensate(&mut qdd);
                 }
+                probe.stage_done(Stage::Law);
                 *tau =
                     *inverse_dynamics(&self.model, &mut self.data, &q_dyn, qd, &qdd, self.friction);
+                probe.stage_done(Stage::Dynamics);
                 if let Some(o) = &mut self.observer {
                     o.commanded(&qdd, tau);
                 }
             }
             ControlMode::GravityPd(g) | ControlMode::Pd(g) => {
+                probe.stage_done(Stage::Law);
                 let grav = if matches!(self.mode, ControlMode::GravityPd(_)) {
                     *gravity_torques(&self.model, &mut self.data, &q_dyn)
                 } else {
                     [0.0; N]
                 };
+                probe.stage_done(Stage::Dynamics);
                 for (i, t) in tau.iter_mut().enumerate() {
                     let (Some(rq), Some(rqd), Some(mq), Some(mqd), Some(kp), Some(kd), Some(gg)) = (
                         r.q.get(i),

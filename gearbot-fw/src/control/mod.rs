@@ -4,17 +4,19 @@ mod commissioning;
 mod controller;
 mod estimator;
 mod modes;
+mod probe;
 mod rls;
 mod stop;
 
 pub use commissioning::{CommissioningError, Polarity, PolarityCheck};
 pub use controller::{
     CommandError, Computed, ConfigError, Controller, ControllerConfig, MoveError, SafetyState,
-    StepStatus, DEFAULT_FRICTION_SPEED_SCALE,
+    StepStatus, DEFAULT_FRICTION_SPEED_SCALE, DEFAULT_QUEUE, DEFAULT_TELEMETRY,
 };
 pub use estimator::{
     OnlineConfig, OnlineConfigError, OnlineEstimate, OnlineEstimator, OnlineMode, OnlineStatus,
     ParameterScale,
 };
 pub use modes::{ComputedTorqueGains, ControlMode, PdGains};
+pub use probe::{NoProbe, Stage, StepProbe};
 pub use rls::{Rls, RowOutcome};
