@@ -9,13 +9,24 @@
 #                               from the control path (the step and the command handlers
 #                               push_move, stream_setpoint, reset, set_payload), no
 #                               allocator symbol; the same walk on the board binary
-#                               (boards/stm32f4) from its TIM2 interrupt
+#                               (boards/stm32f4) from its TIM2 interrupt; the user tool
+#                               below on the examples' images (and on a planted panic)
+#   scripts/target.sh check --elf FILE --roots SYM[,SYM...]
+#                               the same walk on any Cortex-M image (your own firmware):
+#                               panic entry points and f64 soft-float routines reachable
+#                               from the roots (your control ISR or task), and indirect
+#                               calls it cannot follow; prints each call chain with its
+#                               source lines, fails if there is one. SYM: a C symbol
+#                               (TIM2, an #[no_mangle] fn) matched whole, or a Rust path
+#                               (my_board::control, a prefix of the item's path)
 #   scripts/target.sh qemu      build and run the QEMU images (libm, micromath, scaling),
 #                               compare their output with ci/expected/qemu-demo*.run, their
 #                               sizes with ci/expected/*.size and their instruction counts,
 #                               stack, RAM and flash figures with ci/expected/qemu-icount.txt
 #                               (this run's files: target/qemu-run/); report the cost targets
-#   scripts/target.sh board     build the STM32F4 example (boards/stm32f4)
+#   scripts/target.sh board     build every board example (each boards/*/ with a
+#                               Cargo.toml: stm32f4, stm32f4-rtic, stm32g4-embassy) and
+#                               print its size and clean-build time
 #   scripts/target.sh all       all of the above, in that order
 #   scripts/target.sh pil-image the processor-in-the-loop image for the robot file
 #                               GEARBOT_ROBOT names (default firmware/pil/robot.toml);
@@ -59,15 +70,21 @@ RUN_DIR=target/qemu-run
 
 bless=0
 robot=
-robot_next=0
+elf=
+roots=
+next=
 cmd=${1:-all}
 shift || true
 for a in "$@"; do
-    if [ $robot_next = 1 ]; then robot=$a; robot_next=0; continue; fi
+    if [ -n "$next" ]; then printf -v "$next" '%s' "$a"; next=; continue; fi
     case $a in
         --bless) bless=1 ;;
-        --robot) robot_next=1 ;;
+        --robot) next=robot ;;
         --robot=*) robot=${a#--robot=} ;;
+        --elf) next=elf ;;
+        --elf=*) elf=${a#--elf=} ;;
+        --roots) next=roots ;;
+        --roots=*) roots=${a#--roots=} ;;
         *) echo "target.sh: unknown option $a" >&2; exit 2 ;;
     esac
 done
@@ -465,6 +482,7 @@ cmd_check() {
         fi
     done
     check_board || fail=1
+    check_examples || fail=1
     # Self-tests: each check must catch a known offender, or it proves nothing.
     echo "    self-test: a known panic must fail the panic-never link"
     local selftest
@@ -485,6 +503,78 @@ cmd_check() {
     [ $fail = 0 ] || die "check (see above)"
 }
 
+# --roots SYM[,SYM...] as one regex over mangled names: a Rust path
+# `a::b::c` becomes the run `1a1b1c` of length-prefixed identifiers that
+# both manglings (legacy _ZN..., v0 _R...) spell it with (so it also
+# matches the items below it: closures, async bodies); a C symbol (an
+# interrupt handler, a #[no_mangle] fn) is matched whole.
+roots_regex() {
+    local sym part re out=() syms
+    IFS=, read -ra syms <<<"$1"
+    for sym in "${syms[@]}"; do
+        if [[ $sym == *::* ]]; then
+            re='(^|[^0-9])'
+            # (v0 puts a `_` between the length and an identifier that
+            # starts with `_` or a digit)
+            for part in ${sym//::/ }; do re+="${#part}_?$part"; done
+        else
+            re="^$sym\$"
+        fi
+        out+=("$re")
+    done
+    local IFS='|'
+    echo "${out[*]}"
+}
+
+# The user tool: the control path's panic and f64 walks on any image.
+# Status 0: nothing reachable; 1: something is (each chain printed);
+# 2: a root or the image is missing.
+cmd_check_elf() {
+    [ -f "$elf" ] || { echo "target.sh: --elf $elf: no such file" >&2; return 2; }
+    [ -n "$roots" ] || { echo "target.sh: check --elf FILE needs --roots SYM[,SYM...]" >&2; return 2; }
+    have "${OBJDUMP:-llvm-objdump-22}" || die "llvm-objdump-22 is missing (apt-get install llvm-22, or set OBJDUMP)"
+    local re rc fail=0 walk
+    re=$(roots_regex "$roots")
+    say "call-graph check of $elf from $roots (INDIRECT=${INDIRECT:-forbid})"
+    for walk in "panic-path|$PANICS|panic entry points" "soft-double-call|$SOFT_DOUBLE|f64 soft-float routines"; do
+        local label=${walk%%|*} rest=${walk#*|}
+        local forbid=${rest%|*} what=${rest##*|}
+        echo "    $what reachable from the roots:"
+        rc=0
+        scripts/target-callgraph.sh "$elf" "$re" "$forbid" "$label" | demangle | sed 's/^/    /' || rc=$?
+        [ $rc = 2 ] && { echo "    no function in $elf matches --roots $roots (regex $re)" >&2; return 2; }
+        [ $rc = 0 ] || fail=1
+    done
+    [ $fail = 0 ] && echo "    $elf: no panic, no f64 and no unfollowed indirect call reachable from $roots"
+    return $fail
+}
+
+# CI of the user tool on the board examples: from the RTIC example's two
+# interrupts (control step, reset button) nothing may be reachable; a
+# planted panic (a root that only panics: core::option::expect_failed,
+# linked into the embassy example) must be reported, and a root that is in
+# no image must be an error, or the tool proves nothing. The embassy
+# example's own control task is walked and its findings listed (they are
+# embassy's: see docs/PORTING.md), not failed.
+check_examples() {
+    local rtic embassy rc
+    rtic=$(build_board stm32f4-rtic) || { echo "    FAIL: boards/stm32f4-rtic does not build" >&2; return 1; }
+    embassy=$(build_board stm32g4-embassy) || { echo "    FAIL: boards/stm32g4-embassy does not build" >&2; return 1; }
+    (elf=$rtic roots=TIM2,EXTI0 cmd_check_elf) ||
+        { echo "    FAIL: a panic, f64 or indirect call reachable from the RTIC example's tasks" >&2; return 1; }
+    rc=0
+    (elf=$embassy roots=gearbot_stm32g4_embassy::__control_task cmd_check_elf) | grep -E 'callgraph:' || rc=$?
+    echo "    (the embassy example's control task: call sites listed by: scripts/target.sh check --elf $embassy --roots gearbot_stm32g4_embassy::__control_task)"
+    rc=0
+    (elf=$embassy roots=core::option::expect_failed cmd_check_elf) >/dev/null || rc=$?
+    [ $rc = 1 ] || { echo "    FAIL: check --elf missed the planted panic (status $rc): the tool is vacuous" >&2; return 1; }
+    echo "    self-test: check --elf reports a planted panic (root core::option::expect_failed)"
+    rc=0
+    (elf=$embassy roots=no_such::function cmd_check_elf) >/dev/null 2>&1 || rc=$?
+    [ $rc = 2 ] || { echo "    FAIL: check --elf with a root in no function did not fail with status 2 (got $rc)" >&2; return 1; }
+    echo "    self-test: check --elf refuses a root that matches no function"
+}
+
 # The board binary: what is flashed, with real peripherals whose error
 # branches the QEMU mocks compile out. Walk from the TIM2 interrupt (the
 # control step and everything the board's drivers do in it).
@@ -503,11 +593,30 @@ check_board() {
     return $rc
 }
 
+# Every board example: boards/NAME/ with a Cargo.toml is a cargo package
+# of its own (Cargo.lock committed, built --locked) whose binary is NAME's
+# package name. Prints each image's size and build time (a clean build
+# the first time, then the incremental one).
+board_dirs() { for d in "$root"/boards/*/; do [ -f "$d/Cargo.toml" ] && basename "$d"; done; }
+
+board_bin() { sed -n 's/^name = "\(.*\)"/\1/p' "$root/boards/$1/Cargo.toml" | head -1; }
+
+build_board() { # NAME -> the image's path
+    local t0=$SECONDS
+    tcargo "$root/boards/$1" build --release -q --locked >&2 || return 1
+    echo "    [$1] built in $((SECONDS - t0)) s" >&2
+    echo "$(tdir)/$TARGET/release/$(board_bin "$1")"
+}
+
 cmd_board() {
-    say "STM32F4 board example (boards/stm32f4)"
-    [ -d boards/stm32f4 ] || die "boards/stm32f4 is missing"
-    tcargo "$root/boards/stm32f4" build --release -q --locked || die "boards/stm32f4 does not build"
-    (cd "$(tdir)" && llvm-size-22 "$TARGET/release/gearbot-stm32f4") | sed 's/^/    /'
+    say "board examples (boards/*)"
+    local b elf n=0
+    for b in $(board_dirs); do
+        elf=$(build_board "$b") || die "boards/$b does not build"
+        llvm-size-22 "$elf" | sed 's/^/    /'
+        n=$((n + 1))
+    done
+    [ $n -ge 3 ] || die "expected the three board examples under boards/, found $n"
 }
 
 # The processor-in-the-loop image (firmware/pil) for one robot file.
@@ -529,7 +638,11 @@ case $cmd in
     install) cmd_install ;;
     pil-image) cmd_install >/dev/null && cmd_pil_image ;;
     build) cmd_install >/dev/null && cmd_build ;;
-    check) cmd_install >/dev/null && cmd_check ;;
+    check) if [ -n "$elf$roots" ]; then
+        st=0
+        cmd_check_elf || st=$?
+        [ $st = 0 ] || exit $st
+    else cmd_install >/dev/null && cmd_check; fi ;;
     qemu) cmd_install >/dev/null && if [ -n "$robot" ]; then cmd_qemu_robot "$robot"; else cmd_qemu; fi ;;
     board) cmd_install >/dev/null && cmd_board ;;
     all)

@@ -1,0 +1,13 @@
+//! The board's robot, generated at build time from `boards/stm32f4-rtic/robot.toml`
+//! by `build.rs` (gearbot-robot's codegen, the reader host-sim uses): the
+//! model flashed is the model `host-sim` simulates for that file.
+// `spec::<T>()` and `SPEC_F64` are for host-side users of the module.
+#![allow(dead_code)]
+
+include!(concat!(env!("OUT_DIR"), "/robot.rs"));
+
+// The board's move and inverse kinematics are the planar two-link arm's.
+const _: () = assert!(
+    N == 2,
+    "boards/stm32f4-rtic drives a 2-joint arm: robot.toml must have 2 joints"
+);

@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# Lines of code of each board example (boards/*/src/*.rs), split by what
+# they are for. The sources mark their regions with a comment line
+#   // lines: setup | glue | joint | control
+# that holds until the next marker (a file starts in `setup`):
+#   setup    imports, constants, clocks, peripherals, start-up, fault halt
+#   glue     adapters the library could ship (wrapper enums, delay, ...)
+#   joint    per-joint configuration (motor and encoder data, the joint loops)
+#   control  the control task / interrupt and what it calls
+# An example without markers gets its total only.
+# Counted: lines with code; blank lines and comment-only lines are not.
+#
+#   scripts/count-lines.sh            a Markdown table of every example
+#   scripts/count-lines.sh NAME...    only these (boards/NAME)
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+cd "$root/boards"
+names=("$@")
+if [ ${#names[@]} = 0 ]; then
+    for d in */; do [ -f "$d/Cargo.toml" ] && names+=("${d%/}"); done
+fi
+echo "| example | setup | glue | per-joint config | control task | total |"
+echo "|---|---:|---:|---:|---:|---:|"
+for n in "${names[@]}"; do
+    awk -v name="$n" '
+        FNR == 1 { cat = "setup" }
+        /^[[:space:]]*\/\/ lines: (setup|glue|joint|control)[[:space:]]*$/ { cat = $3; marked = 1; next }
+        /^[[:space:]]*$/ || /^[[:space:]]*\/\// { next }
+        { c[cat]++; total++ }
+        END { if (!marked) { printf "| %s (not marked) | | | | | %d |\n", name, total; exit }
+              printf "| %s | %d | %d | %d | %d | %d |\n", name, c["setup"], c["glue"], c["joint"], c["control"], total }
+    ' "$n"/src/*.rs
+done
