@@ -12,8 +12,22 @@
 #
 #   scripts/count-lines.sh            a Markdown table of every example
 #   scripts/count-lines.sh NAME...    only these (boards/NAME)
+#   scripts/count-lines.sh --check FILE.md
+#                                     fail if FILE.md's copy of the table (its
+#                                     rows that start with "| stm32") differs
+#                                     from this count (scripts/target.sh board runs
+#                                     it on docs/PORTING.md)
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
+if [ "${1:-}" = --check ]; then
+    doc=$2
+    if ! diff <(grep '^| stm32' "$doc") <("$0" | grep '^| stm32'); then
+        echo "count-lines: the table in $doc is stale (< the page, > the sources); paste the output of scripts/count-lines.sh" >&2
+        exit 1
+    fi
+    echo "count-lines: the table in $doc matches the sources"
+    exit 0
+fi
 cd "$root/boards"
 names=("$@")
 if [ ${#names[@]} = 0 ]; then

@@ -26,7 +26,8 @@
 #                               (this run's files: target/qemu-run/); report the cost targets
 #   scripts/target.sh board     build every board example (each boards/*/ with a
 #                               Cargo.toml: stm32f4, stm32f4-rtic, stm32g4-embassy) and
-#                               print its size and clean-build time
+#                               print its size and build time; check docs/PORTING.md's
+#                               line counts against scripts/count-lines.sh
 #   scripts/target.sh all       all of the above, in that order
 #   scripts/target.sh pil-image the processor-in-the-loop image for the robot file
 #                               GEARBOT_ROBOT names (default firmware/pil/robot.toml);
@@ -617,6 +618,7 @@ cmd_board() {
         n=$((n + 1))
     done
     [ $n -ge 3 ] || die "expected the three board examples under boards/, found $n"
+    scripts/count-lines.sh --check docs/PORTING.md | sed 's/^/    /' || die "docs/PORTING.md's line counts are stale"
 }
 
 # The processor-in-the-loop image (firmware/pil) for one robot file.

@@ -18,7 +18,8 @@
 //! Tasks and resources: `control` (TIM2, priority 2) steps the controller;
 //! `reset_button` (EXTI0, priority 1) resets it after a fault. The
 //! controller is their shared resource, a `&'static mut` into `init`'s
-//! local storage (not moved by value through the resource struct); the
+//! local storage (a `MaybeUninit`, so in .bss, not copied from flash; not
+//! moved by value through the resource struct); the
 //! sensors, drives and watchdog are `control`'s local resources. RTIC's
 //! lock in `reset_button` raises the priority ceiling for the reset only;
 //! `control`, the highest sharer, takes the lock at no cost.
@@ -38,6 +39,7 @@
 
 mod robot;
 
+// lines: glue
 /// A busy-wait `DelayNs` on the core clock (the AS5047P's chip-select high
 /// time and power-up wait).
 #[derive(Clone, Copy)]
@@ -79,6 +81,7 @@ impl embedded_hal::pwm::SetDutyCycle for Pwm {
     }
 }
 
+// lines: setup
 /// Turns TIM1's main output off (its pins go to their idle level) and waits
 /// for the watchdog; at reset the enables and brakes fall to their
 /// pull-downs (drives off, brakes on).
@@ -108,6 +111,7 @@ unsafe fn HardFault(_frame: &cortex_m_rt::ExceptionFrame) -> ! {
 #[rtic::app(device = stm32f4xx_hal::pac, peripherals = true)]
 mod app {
     use super::{robot, safe_halt, CycleDelay, Pwm};
+    use core::mem::MaybeUninit;
     use cortex_m::peripheral::DWT;
     use embedded_hal_bus::spi::AtomicDevice;
     use embedded_hal_bus::util::AtomicCell;
@@ -156,6 +160,7 @@ mod app {
         button: Pin<'A', 0, Input>,
     }
 
+    // lines: joint
     /// Motor constants of the drives (example values; measure yours).
     fn electrical() -> MotorConfig {
         MotorConfig {
@@ -183,9 +188,10 @@ mod app {
         }
     }
 
+    // lines: setup
     #[init(local = [
-        controller: Option<Controller<N>> = None,
-        bus: Option<AtomicCell<Bus>> = None,
+        controller: MaybeUninit<Controller<N>> = MaybeUninit::uninit(),
+        bus: MaybeUninit<AtomicCell<Bus>> = MaybeUninit::uninit(),
     ])]
     fn init(cx: init::Context) -> (Shared, Local) {
         let (dp, mut cp) = (cx.device, cx.core);
@@ -218,6 +224,7 @@ mod app {
                 gpioe.pe5.into_push_pull_output().erase(),
             ),
         ];
+        // lines: joint
         let mut drives = heapless::Vec::<Drive, N>::new();
         for (j, (pwm, dir, en, brake)) in pins.into_iter().enumerate() {
             let Some(config) = MotorConfig::from_model(&model, j, electrical()) else {
@@ -231,6 +238,7 @@ mod app {
             }
         }
 
+        // lines: setup
         // Encoders: two AS5047P on SPI1 (mode 1, 16-bit frames), one chip
         // select each.
         let mode = Mode {
@@ -243,11 +251,12 @@ mod app {
             1.MHz(),
             &mut rcc,
         );
-        let bus = &*cx.local.bus.insert(AtomicCell::new(spi.frame_size_16bit()));
+        let bus = &*cx.local.bus.write(AtomicCell::new(spi.frame_size_16bit()));
         let cs = [
             gpioa.pa4.into_push_pull_output().erase(),
             gpioa.pa3.into_push_pull_output().erase(),
         ];
+        // lines: joint
         let mut encoders = heapless::Vec::<Encoder, N>::new();
         let mut noise = [0.0; N];
         for (j, mut cs) in cs.into_iter().enumerate() {
@@ -269,13 +278,14 @@ mod app {
             }
         }
 
+        // lines: setup
         let mut config =
             ControllerConfig::computed_torque(model, PERIOD, 30.0).with_speed_noise(&noise);
         config.supervisor.deadline_ticks = Some(DEADLINE_CYCLES);
         let Ok(controller) = Controller::new(config) else {
             safe_halt()
         };
-        let controller = cx.local.controller.insert(controller);
+        let controller = cx.local.controller.write(controller);
 
         // Reset button on EXTI0 (rising edge).
         let mut syscfg = dp.SYSCFG.constrain(&mut rcc);
@@ -308,6 +318,7 @@ mod app {
         )
     }
 
+    // lines: control
     /// The control step, every TIM2 update: arms on the first good reading
     /// (start-up and after a reset) and queues the demo move once.
     #[task(binds = TIM2, priority = 2, shared = [controller],

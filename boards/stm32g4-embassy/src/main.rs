@@ -20,8 +20,8 @@
 //! `&'static mut Rig`, so its future holds a pointer, not the controller.
 //! The six encoders share SPI1 through embassy-embedded-hal's
 //! `SpiDevice` on a `Mutex<CriticalSectionRawMutex, RefCell<Spi>>` (`Sync`,
-//! so the devices are `Send` and can be moved into the task; a
-//! `NoopRawMutex` or a bare `RefCell` is not).
+//! so the devices, and `Rig`, are `Send`: checked below; over a
+//! `NoopRawMutex` or a bare `RefCell` they would not be).
 //!
 //! Safety: the IWDG (5 ms) is fed only after a step that met its deadline;
 //! a panic or fault turns TIM1/TIM8's outputs off and waits for it. The
@@ -152,6 +152,13 @@ pub struct Rig {
     /// Arm at the next good reading (start-up).
     arm_pending: bool,
 }
+
+// `Rig` is `Send`, so the task could also be spawned on another executor
+// (an interrupt executor, a `SendSpawner`); checked here at compile time.
+const _: () = {
+    const fn send<T: Send>() {}
+    send::<Rig>()
+};
 
 static RIG: StaticCell<Rig> = StaticCell::new();
 static BUS: StaticCell<Mutex<CriticalSectionRawMutex, RefCell<Bus>>> = StaticCell::new();
