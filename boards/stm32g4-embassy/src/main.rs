@@ -248,6 +248,11 @@ fn observer() -> ObserverConfig {
 }
 
 // lines: setup
+/// `[p.PB0.into(), ...]`: pins of different types as one array of `AnyPin`.
+macro_rules! any_pins {
+    ($p:ident, $($pin:ident),+) => { [$($p.$pin.into()),+] };
+}
+
 /// Output pins, low at start (drive disabled, brake engaged).
 fn outputs(pins: [Peri<'static, AnyPin>; N]) -> [Pin; N] {
     pins.map(|p| Output::new(p, Level::Low, Speed::Low))
@@ -295,30 +300,9 @@ fn setup() -> Option<&'static mut Rig> {
             Pwm::Tim8(c) => c.enable(),
         }
     }
-    let dir = outputs([
-        p.PB0.into(),
-        p.PB1.into(),
-        p.PB2.into(),
-        p.PB10.into(),
-        p.PB11.into(),
-        p.PB12.into(),
-    ]);
-    let en = outputs([
-        p.PB13.into(),
-        p.PB14.into(),
-        p.PB15.into(),
-        p.PC9.into(),
-        p.PC10.into(),
-        p.PC11.into(),
-    ]);
-    let brake = outputs([
-        p.PB4.into(),
-        p.PB5.into(),
-        p.PB6.into(),
-        p.PB7.into(),
-        p.PB9.into(),
-        p.PC12.into(),
-    ]);
+    let dir = outputs(any_pins!(p, PB0, PB1, PB2, PB10, PB11, PB12));
+    let en = outputs(any_pins!(p, PB13, PB14, PB15, PC9, PC10, PC11));
+    let brake = outputs(any_pins!(p, PB4, PB5, PB6, PB7, PB9, PC12));
 
     // Encoders: six AS5047P on SPI1 (mode 1, 16-bit frames), one chip
     // select each, high (idle) at start.
@@ -326,14 +310,7 @@ fn setup() -> Option<&'static mut Rig> {
     spi_config.mode = spi::MODE_1;
     let bus = Spi::new_blocking(p.SPI1, p.PA5, p.PA7, p.PA6, spi_config);
     let bus = &*BUS.init(Mutex::new(RefCell::new(bus)));
-    let cs = [
-        p.PC0.into(),
-        p.PC1.into(),
-        p.PC2.into(),
-        p.PC3.into(),
-        p.PC4.into(),
-        p.PC5.into(),
-    ];
+    let cs = any_pins!(p, PC0, PC1, PC2, PC3, PC4, PC5);
     let cs = cs.map(|p: Peri<'static, AnyPin>| Output::new(p, Level::High, Speed::VeryHigh));
 
     // lines: joint
