@@ -54,7 +54,7 @@ else
 fi
 
 if [ -x scripts/target.sh ]; then
-    step "Cortex-M4F: toolchain, library builds, no-panic/no-f64 checks, QEMU run (first run: QEMU images ~2 min, board ~1 min)"
+    step "Cortex-M4F: toolchain, library builds, no-panic/no-f64 checks, QEMU run (first run: QEMU images ~2 min, boards ~1 min + ~4 CPU-min for embassy)"
     scripts/target.sh all
 
     step "Bring your own arm (README): a URDF that is not a preset, file to passing emulator run"
