@@ -4,10 +4,13 @@
 
 pub mod error;
 mod inertia;
+mod literal;
 mod spec;
 
 pub use error::{ModelError, Part};
 pub use inertia::RigidInertia;
+#[doc(hidden)]
+pub use literal::ModelParts;
 pub use spec::{Geometry, JointKind, JointSpec, Limits, MassProperties, Payload, Range, RobotSpec};
 
 use crate::actuator::{check_unit_axis_pub, MAX_ROTOR_ELEMENTS};
@@ -84,6 +87,11 @@ impl<T: Real, const N: usize> Model<T, N> {
     ///
     /// # Errors
     /// A [`ModelError`] naming the joint, link, rotor or stage at fault.
+    // Never inlined (it runs once per model): an image's symbol table then
+    // shows whether it builds a model at boot, which a firmware using the
+    // build-time model (gearbot-robot's codegen, `MODEL`) must not
+    // (`scripts/target.sh qemu --robot` checks).
+    #[inline(never)]
     pub fn new(spec: &RobotSpec<T, N>) -> Result<Self, ModelError> {
         if !spec.gravity.iter().all(|g| g.is_finite()) {
             return Err(ModelError::NonFinite(Part::Gravity));
@@ -249,6 +257,24 @@ impl<T: Real, const N: usize> Model<T, N> {
         }
         self.bodies[last].inertia = inertia;
         self.payload = payload;
+        Ok(())
+    }
+
+    /// Replaces joint `joint`'s friction (a re-estimated coefficient, a
+    /// worn gearbox) without rebuilding the model: O(N).
+    ///
+    /// # Errors
+    /// [`ModelError::NonFinite`] or [`ModelError::InvalidLimits`] (a
+    /// negative coefficient) for `Part::Joint(joint)`, as [`Model::new`]
+    /// refuses them; [`ModelError::InvalidLimits`] for a joint out of range.
+    /// The model is unchanged then.
+    pub fn set_friction(&mut self, joint: usize, friction: Friction<T>) -> Result<(), ModelError> {
+        friction.validate(joint)?;
+        let Some(f) = self.friction.get_mut(joint) else {
+            return Err(ModelError::InvalidLimits(Part::Joint(joint)));
+        };
+        *f = friction;
+        self.has_load_friction = self.friction.iter().any(|f| f.load.is_some());
         Ok(())
     }
 
