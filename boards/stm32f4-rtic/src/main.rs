@@ -200,9 +200,8 @@ mod app {
         let mut rcc = dp.RCC.freeze(Config::hse(8.MHz()).sysclk(SYSCLK_HZ.Hz()));
         let gpioa = dp.GPIOA.split(&mut rcc);
         let gpioe = dp.GPIOE.split(&mut rcc);
-        let Ok(model) = gearbot_core::Model::new(&robot::SPEC_F32) else {
-            safe_halt()
-        };
+        // Built from robot.toml at build time (src/robot.rs): read from flash.
+        let model = robot::MODEL.clone();
 
         // Drives: TIM1 CH1 / CH2; MotorDriver sets the duty only, the
         // channel's output is enabled here.

@@ -262,7 +262,8 @@ fn outputs(pins: [Peri<'static, AnyPin>; N]) -> [Pin; N] {
 /// configuration is refused.
 fn setup() -> Option<&'static mut Rig> {
     let p = embassy_stm32::init(clocks());
-    let model = gearbot_core::Model::new(&robot::SPEC_F32).ok()?;
+    // Built from robot.toml at build time (src/robot.rs): read from flash.
+    let model = robot::MODEL.clone();
 
     // Drives: TIM1 and TIM8, three channels each.
     let pwm1 = SimplePwm::new(
