@@ -320,8 +320,8 @@ mod app {
     // lines: control
     /// The control step, every TIM2 update: arms on the first good reading
     /// (start-up and after a reset) and queues the demo move once.
-    #[task(binds = TIM2, priority = 2, shared = [controller],
-           local = [encoders, drives, tick, watchdog, last_cycles: u32 = 0, target: Option<[f32; N]> = Some(TARGET)])]
+    #[task(binds = TIM2, priority = 2, shared = [controller], local = [encoders, drives, tick,
+           watchdog, last_cycles: u32 = 0, target: Option<[f32; N]> = Some(TARGET)])]
     fn control(mut cx: control::Context) {
         let l = cx.local;
         l.tick.clear_flags(Flag::Update);

@@ -1,6 +1,7 @@
 //! The board's robot, generated at build time from
-//! `boards/stm32g4-embassy/robot.toml` by `build.rs` (gearbot-robot's codegen, the reader host-sim uses): the
-//! model flashed is the model `host-sim` simulates for that file.
+//! `boards/stm32g4-embassy/robot.toml` by `build.rs` (gearbot-robot's
+//! codegen, the reader host-sim uses): the model flashed is the model
+//! `host-sim` simulates for that file.
 // `spec::<T>()` and `SPEC_F64` are for host-side users of the module.
 #![allow(dead_code)]
 
