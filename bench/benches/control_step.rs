@@ -42,6 +42,10 @@ fn step<const N: usize>(c: &mut Criterion, robot: &str, model: Model<f32, N>) {
     // supervisor check runs as it would on the robot.
     let config = ControllerConfig::computed_torque(model, 1e-3, 30.0);
     let mut ctl: Controller<N> = Controller::new(config).expect("valid config");
+    for j in 0..N {
+        // The bench measures the step, not commissioning.
+        ctl.set_commissioned(gearbot_fw::control::Commissioned::restored(j as u8));
+    }
     let mut sensors: [FixedSensor; N] = core::array::from_fn(|i| {
         FixedSensor(JointState {
             position: q[i],

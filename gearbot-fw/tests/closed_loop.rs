@@ -158,7 +158,7 @@ fn run(configure: impl FnOnce(&mut ControllerConfig<2>), output: SpeedOutput) ->
     let model = planar_2r::<f32>(3).unwrap();
     let mut config = ControllerConfig::computed_torque(model, PERIOD as f32, 30.0);
     configure(&mut config);
-    let mut ctl: Controller<2> = Controller::new(config).unwrap();
+    let mut ctl: Controller<2> = commissioned(Controller::new(config).unwrap());
     // One disarmed step reads the sensors (arming needs a good reading).
     ctl.step(&mut sensors, &mut drives, 0);
     ctl.arm().unwrap();
@@ -264,4 +264,15 @@ fn gravity_pd_and_pd_modes_close_the_loop() {
     );
     report("plain PD", &p);
     assert!(p.final_tip_error > 10.0 * g.final_tip_error);
+}
+
+/// The controller with every joint's polarity taken as checked (these tests
+/// are not about commissioning; `tests/safety.rs` is).
+fn commissioned<const N: usize, const Q: usize, const L: usize>(
+    mut ctl: gearbot_fw::Controller<N, Q, L>,
+) -> gearbot_fw::Controller<N, Q, L> {
+    for j in 0..N {
+        ctl.set_commissioned(gearbot_fw::control::Commissioned::restored(j as u8));
+    }
+    ctl
 }

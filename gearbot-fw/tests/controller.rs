@@ -46,7 +46,7 @@ fn puma560_six_joints_hold_on_gravity_torques() {
     let g = *gravity_torques(&model, &mut Data::new(), &q);
     let mut config = ControllerConfig::computed_torque(model, 1e-3, 40.0);
     config.telemetry = (Overflow::OverwriteOldest, 10);
-    let mut ctl: Controller<6, 4, 8> = Controller::new(config).unwrap();
+    let mut ctl: Controller<6, 4, 8> = commissioned(Controller::new(config).unwrap());
     let mut sensors = q.map(Fixed);
     let mut drives = [Sink::default(); 6];
     // Disarmed: drives stay off.
@@ -123,8 +123,9 @@ fn telemetry_refuse_policy_keeps_the_first_samples() {
 #[test]
 fn queue_refusal_and_mode_switch() {
     let model = gearbot_core::presets::planar_2r::<f32>(3).unwrap();
-    let mut ctl: Controller<2, 1> =
-        Controller::new(ControllerConfig::computed_torque(model, 1e-3, 30.0)).unwrap();
+    let mut ctl: Controller<2, 1> = commissioned(
+        Controller::new(ControllerConfig::computed_torque(model, 1e-3, 30.0)).unwrap(),
+    );
     let m = JointMove {
         target: [0.1, 0.1],
         duration: 0.5,
@@ -170,8 +171,9 @@ fn set_payload_takes_effect_next_step() {
     let g_loaded = *gravity_torques(&with_payload, &mut Data::new(), &q);
     let model = puma560::<f32>().unwrap();
     let g_bare = *gravity_torques(&model, &mut Data::new(), &q);
-    let mut ctl: Controller<6> =
-        Controller::new(ControllerConfig::computed_torque(model, 1e-3, 40.0)).unwrap();
+    let mut ctl: Controller<6> = commissioned(
+        Controller::new(ControllerConfig::computed_torque(model, 1e-3, 40.0)).unwrap(),
+    );
     let mut sensors = q.map(Fixed);
     let mut drives = [Sink::default(); 6];
     ctl.step(&mut sensors, &mut drives, 0);
@@ -200,4 +202,15 @@ fn set_payload_takes_effect_next_step() {
     assert_eq!(ctl.model().payload(), Some(payload));
     ctl.set_payload(None).unwrap();
     assert_eq!(hold(&mut ctl, &mut sensors, &mut drives), g_bare);
+}
+
+/// The controller with every joint's polarity taken as checked (these tests
+/// are not about commissioning; `tests/safety.rs` is).
+fn commissioned<const N: usize, const Q: usize, const L: usize>(
+    mut ctl: gearbot_fw::Controller<N, Q, L>,
+) -> gearbot_fw::Controller<N, Q, L> {
+    for j in 0..N {
+        ctl.set_commissioned(gearbot_fw::control::Commissioned::restored(j as u8));
+    }
+    ctl
 }

@@ -7,7 +7,10 @@ use std::cell::RefCell;
 use std::rc::Rc;
 
 use gearbot_core::presets::planar_2r;
-use gearbot_fw::control::{CommandError, ControlMode, MoveError, PdGains, Polarity, PolarityCheck};
+use gearbot_fw::control::{
+    CommandError, Commissioned, Commissioning, CommissioningConfig, CommissioningError,
+    ControlMode, MoveError, PdGains, Polarity, PolarityCheck, Progress,
+};
 use gearbot_fw::drivers::{Braked, Level, MotorConfig, MotorDriver};
 use gearbot_fw::hal::{
     ActuatorErrorKind, Applied, JointActuator, JointSensor, JointState, MotorEncoder,
@@ -100,7 +103,7 @@ impl Rig {
     fn with(c: ControllerConfig<2>) -> Self {
         let log: Log = Rc::default();
         let mut rig = Self {
-            ctl: Controller::new(c).unwrap(),
+            ctl: commissioned(Controller::new(c).unwrap()),
             sensors: HOME.map(|q| Sensor {
                 state: JointState {
                     position: q,
@@ -494,6 +497,14 @@ impl CoulombSmooth {
 #[test]
 fn arm_needs_a_good_reading_and_homed_sensors() {
     let mut ctl: Controller<2> = Controller::new(config()).unwrap();
+    // Commissioning first: no proof, no arm, whatever the readings.
+    assert_eq!(ctl.arm(), Err(CommandError::NotCommissioned(0)));
+    ctl.set_commissioned(Commissioned::restored(0));
+    assert_eq!(ctl.arm(), Err(CommandError::NotCommissioned(1)));
+    // A proof for a joint the arm does not have changes nothing.
+    ctl.set_commissioned(Commissioned::restored(7));
+    assert_eq!(ctl.commissioned(), &[true, false]);
+    ctl.set_commissioned(Commissioned::restored(1));
     assert_eq!(ctl.arm(), Err(CommandError::NoReading(0)));
     let mut rig = Rig::with(config());
     rig.sensors[1].fail = true;
@@ -591,7 +602,7 @@ fn stale_rig(joint_speed: f32) -> (Controller<2>, [JointEncoder<Shaft>; 2], [Dri
         fault: false,
         supply: None,
     });
-    (Controller::new(c).unwrap(), sensors, drives)
+    (commissioned(Controller::new(c).unwrap()), sensors, drives)
 }
 
 /// Streams a reference moving joint 0 at `v` from where it is measured.
@@ -913,10 +924,298 @@ fn polarity_check_finds_a_reversed_axis() {
         };
         assert_eq!(verdict, expect);
         assert!(!a.on, "torque removed after the verdict");
-        // It stops as soon as the motion is seen: 0.02 rad at 2e-3 per step.
-        if sign != 0.0 {
-            assert!(n <= 12, "{n}");
+        // It stops as soon as the motion is seen: 0.02 rad at 2e-3 per
+        // step, once each way when correct.
+        match expect {
+            Polarity::Correct => assert!(n <= 23, "{n}"),
+            Polarity::Reversed => assert!(n <= 12, "{n}"),
+            _ => {}
         }
     }
     assert!(PolarityCheck::new(f32::NAN, 10, 0.1).is_err());
+    assert!(PolarityCheck::new(1.0, 10, f32::NAN).is_err());
+    assert!(PolarityCheck::new(1.0, 0, 0.1).is_err());
+    let check = PolarityCheck::new(1.0, 10, 0.1).unwrap();
+    assert_eq!(check.with_hold(f32::NAN), Err(CommissioningError::Config));
+    assert_eq!(
+        check.with_hold(f32::INFINITY),
+        Err(CommissioningError::Config)
+    );
+}
+
+#[test]
+fn polarity_check_trips_on_a_nan_reading() {
+    let q = Rc::new(RefCell::new(f32::NAN));
+    let mut s = Joint { q: q.clone() };
+    let mut a = Push {
+        q: q.clone(),
+        sign: 1.0,
+        on: true,
+    };
+    let mut check = PolarityCheck::new(2.0, 100, 0.02).unwrap();
+    // NaN compares false with everything: it must not read as "no motion
+    // yet" and keep the torque on.
+    assert_eq!(
+        check.step(&mut s, &mut a),
+        Err(CommissioningError::Sensor(0))
+    );
+    assert!(!a.on);
+}
+
+/// Two decoupled joints under the model's gravity (planar 2R), each with the
+/// inertia the model gives it at the start pose; a braked or disabled joint
+/// stands still. `motor` and `encoder` are the wiring signs.
+struct Arm {
+    q: [f32; 2],
+    qd: [f32; 2],
+    tau: [f32; 2],
+    driven: [bool; 2],
+    inertia: [f32; 2],
+    motor: [f32; 2],
+    encoder: [f32; 2],
+}
+
+impl Arm {
+    fn new(q: [f32; 2], motor: [f32; 2], encoder: [f32; 2]) -> Rc<RefCell<Self>> {
+        let m = planar_2r::<f32>(3).unwrap();
+        let mut data = gearbot_core::Data::new();
+        let mjj = gearbot_core::algorithm::crba(&m, &mut data, &q);
+        Rc::new(RefCell::new(Self {
+            q,
+            qd: [0.0; 2],
+            tau: [0.0; 2],
+            driven: [false; 2],
+            inertia: [mjj[0][0], mjj[1][1]],
+            motor,
+            encoder,
+        }))
+    }
+    fn advance(&mut self) {
+        let m = planar_2r::<f32>(3).unwrap();
+        let g =
+            *gearbot_core::algorithm::gravity_torques(&m, &mut gearbot_core::Data::new(), &self.q);
+        for (j, gj) in g.iter().enumerate() {
+            if self.driven[j] {
+                let a = (self.motor[j] * self.tau[j] - gj) / self.inertia[j];
+                self.qd[j] += a * T;
+                self.q[j] += self.qd[j] * T;
+            } else {
+                self.qd[j] = 0.0;
+            }
+        }
+    }
+}
+
+struct ArmSensor(Rc<RefCell<Arm>>, usize);
+impl JointSensor for ArmSensor {
+    type Error = SensorErrorKind;
+    fn read(&mut self) -> Result<JointState, SensorErrorKind> {
+        let a = self.0.borrow();
+        Ok(JointState {
+            position: a.encoder[self.1] * a.q[self.1],
+            velocity: a.encoder[self.1] * a.qd[self.1],
+        })
+    }
+}
+struct ArmDrive(Rc<RefCell<Arm>>, usize);
+impl JointActuator for ArmDrive {
+    type Error = ActuatorErrorKind;
+    fn set_torque(&mut self, tau: f32, _qd: f32) -> Result<Applied, ActuatorErrorKind> {
+        self.0.borrow_mut().tau[self.1] = tau;
+        Ok(Applied {
+            torque: tau,
+            saturation: Default::default(),
+        })
+    }
+    fn release_brake(&mut self) -> Result<(), ActuatorErrorKind> {
+        self.0.borrow_mut().driven[self.1] = true;
+        Ok(())
+    }
+    fn engage_brake(&mut self) -> Result<(), ActuatorErrorKind> {
+        self.0.borrow_mut().driven[self.1] = false;
+        Ok(())
+    }
+    fn disable(&mut self) -> Result<(), ActuatorErrorKind> {
+        let mut a = self.0.borrow_mut();
+        a.driven[self.1] = false;
+        a.tau[self.1] = 0.0;
+        Ok(())
+    }
+}
+
+/// Commissions the arm (at most 3 s); returns the outcome, the controller
+/// and how far each joint ended from where it started.
+fn commission(
+    q0: [f32; 2],
+    motor: [f32; 2],
+    encoder: [f32; 2],
+) -> (Progress, Controller<2>, [f32; 2]) {
+    let arm = Arm::new(q0, motor, encoder);
+    let mut sensors = [0, 1].map(|j| ArmSensor(arm.clone(), j));
+    let mut drives = [0, 1].map(|j| ArmDrive(arm.clone(), j));
+    let mut ctl: Controller<2> = Controller::new(config()).unwrap();
+    let mut c = Commissioning::new(CommissioningConfig::from_model(ctl.model()), T).unwrap();
+    let mut outcome = Progress::Testing(0);
+    for _ in 0..3000 {
+        outcome = c.step(&mut ctl, &mut sensors, &mut drives).unwrap();
+        // Never both joints driven at once.
+        assert!(!(arm.borrow().driven[0] && arm.borrow().driven[1]));
+        if !matches!(outcome, Progress::Testing(_)) {
+            break;
+        }
+        arm.borrow_mut().advance();
+    }
+    assert!(
+        !arm.borrow().driven.iter().any(|d| *d),
+        "drives off at the end"
+    );
+    let q = arm.borrow().q;
+    (outcome, ctl, [q[0] - q0[0], q[1] - q0[1]])
+}
+
+#[test]
+fn commissioning_passes_a_correct_arm_under_gravity_and_then_it_arms() {
+    let (outcome, mut ctl, moved) = commission(HOME, [1.0; 2], [1.0; 2]);
+    assert_eq!(outcome, Progress::Done);
+    assert_eq!(ctl.commissioned(), &[true, true]);
+    // The test motion stays small: 0.01 rad each way.
+    assert!(moved.iter().all(|m| m.abs() < 0.03), "{moved:?}");
+    let mut sensors = HOME.map(|q| Sensor {
+        state: JointState {
+            position: q,
+            velocity: 0.0,
+        },
+        ..Default::default()
+    });
+    let log: Log = Rc::default();
+    let mut drives = [0, 1].map(|j| Drive {
+        j,
+        log: log.clone(),
+        fault: false,
+        supply: None,
+    });
+    ctl.step(&mut sensors, &mut drives, 0);
+    ctl.arm().unwrap();
+}
+
+#[test]
+fn commissioning_refuses_a_reversed_motor_or_encoder() {
+    for (motor, encoder, joint) in [
+        ([1.0, -1.0], [1.0, 1.0], 1),
+        ([-1.0, 1.0], [1.0, 1.0], 0),
+        ([1.0, 1.0], [1.0, -1.0], 1),
+    ] {
+        let (outcome, mut ctl, moved) = commission(HOME, motor, encoder);
+        let Progress::Failed { joint: j, polarity } = outcome else {
+            panic!("{motor:?} {encoder:?}: {outcome:?}");
+        };
+        assert_eq!(j, joint, "{motor:?} {encoder:?}: {polarity:?}");
+        assert_ne!(polarity, Polarity::Correct);
+        assert!(moved.iter().all(|m| m.abs() < 0.05), "{moved:?}");
+        assert_eq!(ctl.arm(), Err(CommandError::NotCommissioned(joint)));
+    }
+}
+
+#[test]
+fn commissioning_is_not_fooled_by_gravity_on_a_reversed_motor() {
+    // Joint 1 pointing left: its holding torque is negative, so a reversed
+    // motor (-(g + δ)) pushes it the positive way at first. The return
+    // half must catch it.
+    let q0 = [core::f32::consts::PI - 0.3, 0.2];
+    let (outcome, _, _) = commission(q0, [-1.0, 1.0], [1.0; 2]);
+    assert_eq!(
+        outcome,
+        Progress::Failed {
+            joint: 0,
+            polarity: Polarity::Inconsistent
+        }
+    );
+    let (outcome, _, _) = commission(q0, [1.0; 2], [1.0; 2]);
+    assert_eq!(outcome, Progress::Done);
+}
+
+#[test]
+fn commissioning_needs_a_disarmed_controller_and_valid_settings() {
+    let mut rig = Rig::armed(config());
+    let mut c = Commissioning::new(CommissioningConfig::from_model(rig.ctl.model()), T).unwrap();
+    assert_eq!(
+        c.step(&mut rig.ctl, &mut rig.sensors, &mut rig.drives),
+        Err(CommissioningError::NotDisarmed)
+    );
+    let model = planar_2r::<f32>(3).unwrap();
+    let mut bad = CommissioningConfig::from_model(&model);
+    bad.torque[1] = f32::NAN;
+    assert_eq!(
+        Commissioning::new(bad, T).err(),
+        Some(CommissioningError::Config)
+    );
+    let mut bad = CommissioningConfig::from_model(&model);
+    bad.min_motion[0] = 0.0;
+    assert_eq!(
+        Commissioning::new(bad, T).err(),
+        Some(CommissioningError::Config)
+    );
+    let mut bad = CommissioningConfig::from_model(&model);
+    bad.half_time = f32::NAN;
+    assert_eq!(
+        Commissioning::new(bad, T).err(),
+        Some(CommissioningError::Config)
+    );
+    let good = CommissioningConfig::from_model(&model);
+    assert_eq!(
+        Commissioning::new(good, f32::NAN).err(),
+        Some(CommissioningError::Config)
+    );
+    // A sensor failure mid-check stops it with every drive braked and off.
+    let mut ctl: Controller<2> = Controller::new(config()).unwrap();
+    let mut c = Commissioning::new(good, T).unwrap();
+    let mut sensors = HOME.map(|q| Sensor {
+        state: JointState {
+            position: q,
+            velocity: 0.0,
+        },
+        ..Default::default()
+    });
+    let log: Log = Rc::default();
+    let mut drives = [0, 1].map(|j| Drive {
+        j,
+        log: log.clone(),
+        fault: false,
+        supply: None,
+    });
+    assert_eq!(
+        c.step(&mut ctl, &mut sensors, &mut drives),
+        Ok(Progress::Testing(0))
+    );
+    sensors[1].fail = true;
+    log.borrow_mut().clear();
+    assert_eq!(
+        c.step(&mut ctl, &mut sensors, &mut drives),
+        Err(CommissioningError::Sensor(1))
+    );
+    let l = log.borrow();
+    for j in 0..2 {
+        let engage = l.iter().position(|e| *e == Event::Engage(j)).unwrap();
+        let disable = l.iter().position(|e| *e == Event::Disable(j)).unwrap();
+        assert!(engage < disable, "brake before torque off: {l:?}");
+    }
+    // A NaN reading is a sensor failure too.
+    drop(l);
+    sensors[1].fail = false;
+    sensors[0].state.position = f32::NAN;
+    assert_eq!(
+        c.step(&mut ctl, &mut sensors, &mut drives),
+        Err(CommissioningError::Sensor(0))
+    );
+}
+
+/// The controller with every joint's polarity taken as checked (these tests
+/// are not about commissioning; `tests/safety.rs` is).
+fn commissioned<const N: usize, const Q: usize, const L: usize>(
+    mut ctl: gearbot_fw::Controller<N, Q, L>,
+) -> gearbot_fw::Controller<N, Q, L> {
+    for j in 0..N {
+        ctl.set_commissioned(gearbot_fw::control::Commissioned::restored(j as u8));
+    }
+    ctl
 }

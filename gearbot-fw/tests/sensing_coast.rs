@@ -53,7 +53,7 @@ fn coast(armed: bool, k: u32, v: [f32; 2]) {
     config.supervisor.speed_limits = [None; 2];
     config.supervisor.following_error = [None; 2];
     config.supervisor.saturation_time = None;
-    let mut ctl: Controller<2> = Controller::new(config).unwrap();
+    let mut ctl: Controller<2> = commissioned(Controller::new(config).unwrap());
     let mut sensors = [0, 1].map(|j| Moving {
         q: [0.3, -0.2][j],
         v: v[j],
@@ -118,4 +118,15 @@ fn failed_reads_coast_on_the_last_speed() {
 #[test]
 fn failed_reads_at_rest_hold_the_position() {
     coast(true, 2, [0.0, 0.0]);
+}
+
+/// The controller with every joint's polarity taken as checked (these tests
+/// are not about commissioning; `tests/safety.rs` is).
+fn commissioned<const N: usize, const Q: usize, const L: usize>(
+    mut ctl: gearbot_fw::Controller<N, Q, L>,
+) -> gearbot_fw::Controller<N, Q, L> {
+    for j in 0..N {
+        ctl.set_commissioned(gearbot_fw::control::Commissioned::restored(j as u8));
+    }
+    ctl
 }

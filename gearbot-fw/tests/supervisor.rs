@@ -79,7 +79,7 @@ impl Rig {
         Self::with(config())
     }
     fn with(c: ControllerConfig<2>) -> Self {
-        let ctl = Controller::new(c).unwrap();
+        let ctl = commissioned(Controller::new(c).unwrap());
         let sensors = HOME.map(|q| MockSensor {
             state: JointState {
                 position: q,
@@ -285,7 +285,7 @@ fn torque_command_beyond_the_joint_limit_is_clamped_and_counts_as_saturation() {
     let mut c = config();
     c.supervisor.torque_limits = [Some(10.0); 2]; // gravity needs ~230 N·m
     c.supervisor.saturation_time = Some(0.01);
-    let mut ctl: Controller<2> = Controller::new(c).unwrap();
+    let mut ctl: Controller<2> = commissioned(Controller::new(c).unwrap());
     let mut sensors = HOME.map(|q| MockSensor {
         state: JointState {
             position: q,
@@ -883,4 +883,15 @@ fn two_pass_check_matches_the_one_pass_reference() {
         trips > 100 && resets > 10 && refused > 10,
         "{trips} trips, {resets} resets, {refused} refused"
     );
+}
+
+/// The controller with every joint's polarity taken as checked (these tests
+/// are not about commissioning; `tests/safety.rs` is).
+fn commissioned<const N: usize, const Q: usize, const L: usize>(
+    mut ctl: gearbot_fw::Controller<N, Q, L>,
+) -> gearbot_fw::Controller<N, Q, L> {
+    for j in 0..N {
+        ctl.set_commissioned(gearbot_fw::control::Commissioned::restored(j as u8));
+    }
+    ctl
 }

@@ -108,7 +108,7 @@ fn track<const N: usize>(
     config.friction = CoulombModel::Smooth {
         velocity_scale: 0.01,
     };
-    let mut ctl: Controller<N> = Controller::new(config).unwrap();
+    let mut ctl: Controller<N> = commissioned(Controller::new(config).unwrap());
     // Arming needs a reading of every joint: one disarmed step first.
     ctl.step(&mut sensors, &mut drives, 0);
     ctl.arm().unwrap();
@@ -197,4 +197,15 @@ fn puma560_with_wrong_masses_degrades_safely() {
     let off = track(&spec, &perturbed(&spec, &[1.2, 0.85]), q0, q1);
     report("PUMA 560", &exact, &off);
     assert_degrades_safely(&exact, &off, 4.0);
+}
+
+/// The controller with every joint's polarity taken as checked (these tests
+/// are not about commissioning; `tests/safety.rs` is).
+fn commissioned<const N: usize, const Q: usize, const L: usize>(
+    mut ctl: gearbot_fw::Controller<N, Q, L>,
+) -> gearbot_fw::Controller<N, Q, L> {
+    for j in 0..N {
+        ctl.set_commissioned(gearbot_fw::control::Commissioned::restored(j as u8));
+    }
+    ctl
 }

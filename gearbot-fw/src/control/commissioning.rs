@@ -1,17 +1,40 @@
-//! Commissioning: the wiring-polarity check to run before the first arm.
+//! Commissioning: the wiring-polarity check every joint must pass before
+//! its first arm.
 //!
 //! Encoder and motor signs both come from the model's gear ratio, so a
 //! reversed motor lead or encoder turns the control loop into positive
-//! feedback. [`PolarityCheck`] applies a small positive test torque to one
-//! joint (the others disabled and braked by the caller) and checks that its
-//! sensor moves the positive way: a negative motion means motor and encoder
-//! disagree, and exactly one of [`MotorConfig::invert`](crate::drivers::MotorConfig::invert)
+//! feedback. [`Controller::arm`](crate::control::Controller::arm) therefore
+//! refuses ([`CommandError::NotCommissioned`](crate::control::CommandError::NotCommissioned))
+//! until every joint holds a [`Commissioned`] proof: from a passed check
+//! ([`Commissioning`], which hands the proofs to the controller itself), or
+//! restored with [`Commissioned::restored`] from settings a past check
+//! passed with (stored in flash next to the invert settings it validated).
+//!
+//! The check of one joint ([`PolarityCheck`]) holds it against gravity (the
+//! model's holding torque at the pose where the check starts) and then
+//! applies a small test torque `δ` the positive way until the sensor has
+//! moved `min_motion` the positive way, then `δ` the negative way until it
+//! has come back `min_motion` from the highest point reached. Both halves
+//! matter: with a reversed axis the drive applies `−(g + δ)` and then
+//! `−(g − δ)`, so the joint accelerates by `−2g ∓ δ` — a large holding
+//! torque `g` of the right sign can make the first half move the positive
+//! way, but then the second half moves the same way, never back, and the
+//! check fails. With the right polarity the two halves see `±δ` plus the
+//! model's gravity error, so `δ` must exceed that error and the joint's
+//! friction. The other joints are braked and disabled throughout.
+//!
+//! A negative motion in the first half means motor and encoder disagree,
+//! and exactly one of [`MotorConfig::invert`](crate::drivers::MotorConfig::invert)
 //! or [`JointEncoderConfig::invert`](crate::sensing::JointEncoderConfig::invert)
 //! must be set. (If *both* are reversed, the loop is stable but the joint
 //! turns the model's negative way; only an outside reference — the
 //! operator watching the arm — can tell.)
 
-use crate::hal::{JointActuator, JointSensor};
+use super::controller::Controller;
+use super::SafetyState;
+use crate::hal::{JointActuator, JointSensor, JointState};
+use gearbot_core::model::JointKind;
+use gearbot_core::Model;
 
 /// What a [`PolarityCheck`] found.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -19,42 +42,110 @@ use crate::hal::{JointActuator, JointSensor};
 pub enum Polarity {
     /// Still applying the test torque.
     Pending,
-    /// The joint moved the positive way by at least the minimum motion.
+    /// The joint moved the positive way under `+δ` and came back under
+    /// `−δ`, by at least the minimum motion each time.
     Correct,
-    /// The joint moved the negative way: motor and encoder disagree.
+    /// The joint moved the negative way under `+δ`: motor and encoder
+    /// disagree.
     Reversed,
-    /// The joint moved less than the minimum motion (brake engaged, torque
-    /// too small, joint at a stop, encoder not turning).
+    /// The joint moved the positive way under `+δ` but did not come back
+    /// under `−δ` (it kept going, or stood still): a reversed axis under a
+    /// large holding torque, or a torque the model does not know (a load,
+    /// friction, a wrong gravity vector) larger than `δ`.
+    Inconsistent,
+    /// The joint moved less than the minimum motion under `+δ` (brake
+    /// engaged, torque too small, joint at a stop, encoder not turning).
     NoMotion,
 }
 
-/// Why a [`PolarityCheck`] step failed; the drive is disabled.
+/// Why a commissioning step failed; the drives are disabled and braked.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
 pub enum CommissioningError {
-    /// The sensor could not be read.
-    Sensor,
-    /// The drive refused the test torque (or its brake).
-    Actuator,
+    /// This joint's sensor could not be read, or read NaN/∞.
+    Sensor(u8),
+    /// This joint's drive refused the test torque (or its brake).
+    Actuator(u8),
     /// The settings are not finite and positive.
     Config,
+    /// The controller is not disarmed (running, stopping, or torque off
+    /// after a fault): commissioning drives the joints itself.
+    NotDisarmed,
 }
+
+impl core::fmt::Display for CommissioningError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            CommissioningError::Sensor(j) => write!(f, "commissioning: joint {j} sensor failed"),
+            CommissioningError::Actuator(j) => {
+                write!(f, "commissioning: joint {j} drive refused the test torque")
+            }
+            CommissioningError::Config => f.write_str(
+                "commissioning: test torque, minimum motion and time must be finite and > 0",
+            ),
+            CommissioningError::NotDisarmed => {
+                f.write_str("commissioning: the controller must be disarmed")
+            }
+        }
+    }
+}
+impl core::error::Error for CommissioningError {}
+
+/// Proof that one joint's wiring polarity was checked: the controller arms
+/// only once it holds one for every joint
+/// ([`Controller::set_commissioned`](crate::control::Controller::set_commissioned)).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Commissioned {
+    joint: u8,
+}
+
+impl Commissioned {
+    /// The proof for `joint` (0-based) from stored settings: use it only
+    /// when a past check of this joint passed with the motor and encoder
+    /// invert settings now in force (e.g. a flag saved in flash together
+    /// with them, cleared whenever they change or the arm is rewired).
+    pub const fn restored(joint: u8) -> Self {
+        Self { joint }
+    }
+
+    /// The joint it is for (0-based).
+    pub const fn joint(self) -> u8 {
+        self.joint
+    }
+}
+
+/// Which half of a [`PolarityCheck`] is running.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Half {
+    /// Applying `hold + δ`, waiting for `+min_motion`.
+    Push,
+    /// Applying `hold − δ`, waiting to come back `min_motion` from `peak`.
+    Return { peak: f32 },
+}
+
+/// Travel (in minimum motions from the start) past which the check gives
+/// up instead of letting a joint run away under the test torque.
+const MAX_TRAVEL: f32 = 4.0;
 
 /// One joint's polarity check, stepped once per control period.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PolarityCheck {
     torque: f32,
+    hold: f32,
     steps: u32,
     min_motion: f32,
     start: Option<f32>,
+    half: Half,
     step: u32,
 }
 
 impl PolarityCheck {
-    /// Applies `torque` (joint side, N·m, > 0: small, a few % of the limit)
-    /// for at most `steps` periods; the check passes once the joint has
-    /// moved `min_motion` (rad or m, > 0) the positive way, and stops early
-    /// (torque removed) as soon as the motion exceeds it either way.
+    /// Applies `±torque` (joint side, N·m or N, > 0: small, a few % of the
+    /// limit) for at most `steps` periods per half; a half is over once
+    /// the joint has moved `min_motion` (rad or m, > 0) its way. No
+    /// holding torque: see [`with_hold`](Self::with_hold).
     ///
     /// # Errors
     /// [`CommissioningError::Config`] for a non-finite or non-positive
@@ -66,11 +157,26 @@ impl PolarityCheck {
         }
         Ok(Self {
             torque,
+            hold: 0.0,
             steps,
             min_motion,
             start: None,
+            half: Half::Push,
             step: 0,
         })
+    }
+
+    /// Adds `hold` (N·m or N, e.g. the gravity torque at the start pose)
+    /// to the test torque of both halves.
+    ///
+    /// # Errors
+    /// [`CommissioningError::Config`] for a NaN or infinite `hold`.
+    pub fn with_hold(mut self, hold: f32) -> Result<Self, CommissioningError> {
+        if !hold.is_finite() {
+            return Err(CommissioningError::Config);
+        }
+        self.hold = hold;
+        Ok(self)
     }
 
     /// One period: reads the sensor, and either keeps applying the test
@@ -78,44 +184,287 @@ impl PolarityCheck {
     /// returns the verdict.
     ///
     /// # Errors
-    /// [`CommissioningError`]; the drive is disabled first.
+    /// [`CommissioningError`] (joint 0 in the error); the drive is
+    /// disabled first.
     pub fn step<S: JointSensor, A: JointActuator>(
         &mut self,
         sensor: &mut S,
         actuator: &mut A,
     ) -> Result<Polarity, CommissioningError> {
-        let Ok(state) = sensor.read() else {
+        match sensor.read() {
+            Ok(state) => self.advance(state, actuator, 0),
+            Err(_) => {
+                off(actuator);
+                Err(CommissioningError::Sensor(0))
+            }
+        }
+    }
+
+    /// [`step`](Self::step) on a reading taken by the caller.
+    fn advance<A: JointActuator>(
+        &mut self,
+        state: JointState,
+        actuator: &mut A,
+        joint: u8,
+    ) -> Result<Polarity, CommissioningError> {
+        if !(state.position.is_finite() && state.velocity.is_finite()) {
             off(actuator);
-            return Err(CommissioningError::Sensor);
-        };
-        let start = *self.start.get_or_insert(state.position);
-        let moved = state.position - start;
-        self.step = self.step.saturating_add(1);
-        let verdict = if moved >= self.min_motion {
-            Polarity::Correct
-        } else if moved <= -self.min_motion {
-            Polarity::Reversed
-        } else if self.step > self.steps {
-            Polarity::NoMotion
-        } else {
-            Polarity::Pending
-        };
+            return Err(CommissioningError::Sensor(joint));
+        }
+        let verdict = self.judge(state.position);
         if verdict != Polarity::Pending {
             off(actuator);
             return Ok(verdict);
         }
+        let delta = match self.half {
+            Half::Push => self.torque,
+            Half::Return { .. } => -self.torque,
+        };
         let applied = actuator
-            .set_torque(self.torque, state.velocity)
+            .set_torque(self.hold + delta, state.velocity)
             .and_then(|_| actuator.release_brake());
         if applied.is_err() {
             off(actuator);
-            return Err(CommissioningError::Actuator);
+            return Err(CommissioningError::Actuator(joint));
         }
         Ok(Polarity::Pending)
+    }
+
+    /// The verdict at position `q` (finite), moving to the return half once
+    /// the push half has seen its motion.
+    fn judge(&mut self, q: f32) -> Polarity {
+        let start = *self.start.get_or_insert(q);
+        let moved = q - start;
+        let min = self.min_motion;
+        self.step = self.step.saturating_add(1);
+        match self.half {
+            Half::Push if moved >= min => {
+                self.half = Half::Return { peak: q };
+                self.step = 0;
+                Polarity::Pending
+            }
+            Half::Push if moved <= -min => Polarity::Reversed,
+            Half::Push if self.step > self.steps => Polarity::NoMotion,
+            Half::Push => Polarity::Pending,
+            Half::Return { peak } => {
+                let peak = if q > peak { q } else { peak };
+                self.half = Half::Return { peak };
+                if q <= peak - min {
+                    Polarity::Correct
+                } else if !(moved < MAX_TRAVEL * min) || self.step > self.steps {
+                    Polarity::Inconsistent
+                } else {
+                    Polarity::Pending
+                }
+            }
+        }
     }
 }
 
 fn off<A: JointActuator>(actuator: &mut A) {
     let _ = actuator.engage_brake();
     let _ = actuator.disable();
+}
+
+/// The test of every joint, as [`Commissioning`] runs it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CommissioningConfig<const N: usize> {
+    /// Test torque `δ` per joint, joint side, N·m or N (> 0).
+    pub torque: [f32; N],
+    /// Motion each half must see per joint, rad or m (> 0): several sensor
+    /// counts, and small enough to be harmless.
+    pub min_motion: [f32; N],
+    /// Longest time per half, s (> 0).
+    pub half_time: f32,
+}
+
+impl<const N: usize> CommissioningConfig<N> {
+    /// Defaults from the model: `δ` 5 % of the joint's torque limit (1 N·m
+    /// or N without one), 0.01 rad (revolute) or 2 mm (prismatic) of motion,
+    /// at most 0.5 s per half.
+    pub fn from_model(model: &Model<f32, N>) -> Self {
+        let limits = model.limits();
+        Self {
+            torque: core::array::from_fn(|j| {
+                limits
+                    .get(j)
+                    .and_then(|l| l.torque)
+                    .map_or(1.0, |t| 0.05 * t)
+            }),
+            min_motion: core::array::from_fn(|j| match model.bodies().get(j).map(|b| b.kind) {
+                Some(JointKind::Prismatic) => 0.002,
+                _ => 0.01,
+            }),
+            half_time: 0.5,
+        }
+    }
+}
+
+/// How far a [`Commissioning`] has come.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum Progress {
+    /// Testing this joint.
+    Testing(u8),
+    /// Every joint passed; the controller holds their proofs and may arm.
+    Done,
+    /// This joint failed: the controller refuses to arm. Fix the wiring or
+    /// the invert settings and commission again.
+    Failed {
+        /// The joint (0-based).
+        joint: u8,
+        /// What its check found.
+        polarity: Polarity,
+    },
+}
+
+/// The polarity check of every joint in turn, stepped once per control
+/// period instead of [`Controller::step`] while the controller is
+/// disarmed; each joint that passes gets its [`Commissioned`] proof in the
+/// controller. Afterwards, step the controller once (it needs a fresh
+/// reading) and arm.
+///
+/// Cost per period: one read of every sensor, one drive command; one
+/// gravity evaluation when a joint's check starts.
+///
+/// # Examples
+/// ```ignore
+/// let mut commissioning = Commissioning::new(CommissioningConfig::from_model(ctl.model()), period)?;
+/// // each period:
+/// match commissioning.step(&mut ctl, &mut sensors, &mut drives)? {
+///     Progress::Testing(_) => {}
+///     Progress::Done => { ctl.step(&mut sensors, &mut drives, 0); ctl.arm()?; }
+///     Progress::Failed { joint, polarity } => { /* report, stay disarmed */ }
+/// }
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Commissioning<const N: usize> {
+    config: CommissioningConfig<N>,
+    steps: u32,
+    joint: usize,
+    check: Option<PolarityCheck>,
+    failed: Option<Progress>,
+}
+
+impl<const N: usize> Commissioning<N> {
+    /// Validates `config` for control period `period` (s).
+    ///
+    /// # Errors
+    /// [`CommissioningError::Config`] for a non-finite or non-positive
+    /// field or period.
+    pub fn new(config: CommissioningConfig<N>, period: f32) -> Result<Self, CommissioningError> {
+        let pos = |x: f32| x.is_finite() && x > 0.0;
+        let fields = config.torque.iter().chain(config.min_motion.iter());
+        if !(pos(period) && pos(config.half_time) && fields.copied().all(pos)) {
+            return Err(CommissioningError::Config);
+        }
+        let steps = libm::ceilf(config.half_time / period);
+        Ok(Self {
+            config,
+            // Validated positive and finite; at least one step.
+            steps: if steps >= 1.0 { steps as u32 } else { 1 },
+            joint: 0,
+            check: None,
+            failed: None,
+        })
+    }
+
+    /// One period: reads every sensor, brakes and disables every joint but
+    /// the one under test, and steps that joint's check.
+    ///
+    /// # Errors
+    /// [`CommissioningError`]: a sensor or drive failed, or the controller
+    /// is not disarmed; every drive is braked and disabled, and the joint
+    /// under test starts over at the next step.
+    pub fn step<S, A, const Q: usize, const L: usize>(
+        &mut self,
+        ctl: &mut Controller<N, Q, L>,
+        sensors: &mut [S; N],
+        actuators: &mut [A; N],
+    ) -> Result<Progress, CommissioningError>
+    where
+        S: JointSensor,
+        A: JointActuator,
+    {
+        let result = self.try_step(ctl, sensors, actuators);
+        if !matches!(result, Ok(Progress::Testing(_))) {
+            self.check = None;
+            actuators.iter_mut().for_each(off);
+        }
+        result
+    }
+
+    fn try_step<S, A, const Q: usize, const L: usize>(
+        &mut self,
+        ctl: &mut Controller<N, Q, L>,
+        sensors: &mut [S; N],
+        actuators: &mut [A; N],
+    ) -> Result<Progress, CommissioningError>
+    where
+        S: JointSensor,
+        A: JointActuator,
+    {
+        if let Some(failed) = self.failed {
+            return Ok(failed);
+        }
+        if ctl.state() != SafetyState::Disarmed {
+            return Err(CommissioningError::NotDisarmed);
+        }
+        let mut q = [0.0f32; N];
+        let mut tested = None;
+        for (j, (s, x)) in sensors.iter_mut().zip(q.iter_mut()).enumerate() {
+            // `!(finite)`: a NaN reading fails here, not later as a NaN
+            // holding torque.
+            let state = match s.read() {
+                Ok(st) if st.position.is_finite() & st.velocity.is_finite() => st,
+                _ => return Err(CommissioningError::Sensor(j as u8)),
+            };
+            *x = state.position;
+            if j == self.joint {
+                tested = Some(state);
+            }
+        }
+        let (Some(state), Some(actuator)) = (tested, actuators.get_mut(self.joint)) else {
+            return Ok(Progress::Done);
+        };
+        let joint = self.joint as u8;
+        let check = match &mut self.check {
+            Some(c) => c,
+            None => {
+                let j = self.joint;
+                let (Some(&torque), Some(&min_motion)) =
+                    (self.config.torque.get(j), self.config.min_motion.get(j))
+                else {
+                    return Ok(Progress::Done);
+                };
+                let hold = ctl.holding_torques(&q).get(j).copied().unwrap_or(0.0);
+                self.check
+                    .insert(PolarityCheck::new(torque, self.steps, min_motion)?.with_hold(hold)?)
+            }
+        };
+        let verdict = check.advance(state, actuator, joint)?;
+        for (j, a) in actuators.iter_mut().enumerate() {
+            if j != self.joint {
+                off(a);
+            }
+        }
+        match verdict {
+            Polarity::Pending => Ok(Progress::Testing(joint)),
+            Polarity::Correct => {
+                ctl.set_commissioned(Commissioned::restored(joint));
+                self.check = None;
+                self.joint += 1;
+                Ok(if self.joint >= N {
+                    Progress::Done
+                } else {
+                    Progress::Testing(self.joint as u8)
+                })
+            }
+            polarity => {
+                let failed = Progress::Failed { joint, polarity };
+                self.failed = Some(failed);
+                Ok(failed)
+            }
+        }
+    }
 }

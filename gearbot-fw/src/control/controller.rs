@@ -1,5 +1,6 @@
 //! The joint controller: one [`Controller::step`] per control period.
 
+use super::commissioning::Commissioned;
 use super::modes::ControlMode;
 use super::stop::StopRamp;
 use crate::hal::{JointActuator, JointSensor, JointState, SensorError, SensorErrorKind};
@@ -107,6 +108,10 @@ pub enum ConfigError {
     Supervisor(SupervisorConfigError),
     /// A model observer field.
     Observer(ModelObserverConfigError),
+    /// The control timer's period (from its clock tree, see
+    /// [`Controller::new_for_timer`]) differs from `period` by more than
+    /// [`TIMER_PERIOD_TOLERANCE`].
+    TimerPeriod,
 }
 
 impl core::fmt::Display for ConfigError {
@@ -122,6 +127,9 @@ impl core::fmt::Display for ConfigError {
                 "invalid controller configuration: the friction velocity scale must be finite and > 0",
             ),
             ConfigError::Supervisor(e) => write!(f, "invalid controller configuration: {e}"),
+            ConfigError::TimerPeriod => f.write_str(
+                "invalid controller configuration: the control timer's period differs from `period` by more than 0.1 %",
+            ),
             ConfigError::Observer(e) => match e {
                 ModelObserverConfigError::Bandwidth { joint } => write!(
                     f,
@@ -137,6 +145,12 @@ impl core::fmt::Display for ConfigError {
     }
 }
 impl core::error::Error for ConfigError {}
+
+/// How far the control timer's real period may differ from
+/// [`ControllerConfig::period`], relative (0.1 %): the observers and the
+/// trajectory integrate with `period`, so a timer off by this fraction
+/// scales every estimated speed by as much.
+pub const TIMER_PERIOD_TOLERANCE: f32 = 1e-3;
 
 /// The controller's safety state.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -171,6 +185,10 @@ pub enum CommandError {
     /// This joint's sensor is not homed (never zeroed, or a gap in its
     /// readings may have lost a turn): home it first.
     Unhomed(u8),
+    /// This joint's wiring polarity has not been checked: run
+    /// [`Commissioning`](crate::control::Commissioning), or restore its
+    /// [`Commissioned`] proof from stored settings.
+    NotCommissioned(u8),
 }
 
 /// Why a move or set-point was refused (nothing is queued or changed).
@@ -259,6 +277,8 @@ pub struct Controller<const N: usize, const Q: usize = 8, const L: usize = 32> {
     last_read: [f32; N],
     /// The model observers (with [`StateEstimator::Model`]).
     observer: Option<ModelObservers<N>>,
+    /// Each joint's wiring polarity is checked ([`Commissioned`]).
+    commissioned: [bool; N],
 }
 
 impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
@@ -335,19 +355,64 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
             stale_reads,
             last_read: [f32::NAN; N],
             observer,
+            commissioned: [false; N],
         })
+    }
+
+    /// [`new`](Self::new), after checking the control timer's real period
+    /// `timer_period` (s: what its clock tree, prescaler and reload values
+    /// give, not the rate asked for) against `config.period`.
+    ///
+    /// # Errors
+    /// [`ConfigError::TimerPeriod`] when they differ by more than
+    /// [`TIMER_PERIOD_TOLERANCE`] (relative) or `timer_period` is not
+    /// finite; otherwise as [`new`](Self::new).
+    pub fn new_for_timer(
+        config: ControllerConfig<N>,
+        timer_period: f32,
+    ) -> Result<Self, ConfigError> {
+        let period = config.period;
+        if !((timer_period - period).abs() <= TIMER_PERIOD_TOLERANCE * period) {
+            return Err(ConfigError::TimerPeriod);
+        }
+        Self::new(config)
+    }
+
+    /// Records `proof` that its joint's wiring polarity was checked (a
+    /// proof for a joint outside `0..N` is ignored). Kept across
+    /// [`reset`](Self::reset): a fault does not rewire the arm.
+    pub fn set_commissioned(&mut self, proof: Commissioned) {
+        if let Some(c) = self.commissioned.get_mut(usize::from(proof.joint())) {
+            *c = true;
+        }
+    }
+
+    /// Which joints hold a [`Commissioned`] proof.
+    pub fn commissioned(&self) -> &[bool; N] {
+        &self.commissioned
+    }
+
+    /// The joint torques that hold the arm still at `q` against gravity,
+    /// N·m (N), for the commissioning check.
+    pub(crate) fn holding_torques(&mut self, q: &[f32; N]) -> [f32; N] {
+        *gravity_torques(&self.model, &mut self.data, q)
     }
 
     /// Starts tracking: the next step holds the measured position, then plays
     /// queued moves. Needs a good reading of every joint in the last step
-    /// (step once while disarmed first) and every sensor homed. The brakes
+    /// (step once while disarmed first), every sensor homed and every joint
+    /// commissioned ([`set_commissioned`](Self::set_commissioned)). The brakes
     /// are released after the first step that holds.
     ///
     /// # Errors
     /// [`CommandError::Faulted`] with latched faults, [`CommandError::Running`]
     /// or [`CommandError::Stopping`] when not disarmed,
-    /// [`CommandError::NoReading`], [`CommandError::Unhomed`].
+    /// [`CommandError::NoReading`], [`CommandError::Unhomed`],
+    /// [`CommandError::NotCommissioned`].
     pub fn arm(&mut self) -> Result<(), CommandError> {
+        if let Some(j) = self.commissioned.iter().position(|ok| !ok) {
+            return Err(CommandError::NotCommissioned(j as u8));
+        }
         if let Some(j) = self.sensor_ok.iter().position(|ok| !ok) {
             return Err(CommandError::NoReading(j as u8));
         }

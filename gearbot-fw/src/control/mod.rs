@@ -5,9 +5,12 @@ mod controller;
 mod modes;
 mod stop;
 
-pub use commissioning::{CommissioningError, Polarity, PolarityCheck};
+pub use commissioning::{
+    Commissioned, Commissioning, CommissioningConfig, CommissioningError, Polarity, PolarityCheck,
+    Progress,
+};
 pub use controller::{
     CommandError, ConfigError, Controller, ControllerConfig, MoveError, SafetyState, StepStatus,
-    DEFAULT_FRICTION_SPEED_SCALE,
+    DEFAULT_FRICTION_SPEED_SCALE, TIMER_PERIOD_TOLERANCE,
 };
 pub use modes::{ComputedTorqueGains, ControlMode, PdGains};
