@@ -533,13 +533,19 @@ impl<const N: usize> Plant<N> {
 /// disturbance; the coupling of the other joints' accelerations is left
 /// out), is within the holding torque; on a moving joint, or beyond the
 /// holding torque, it *slips* with a Coulomb torque `−τ_hold · sign(qd)`
-/// until the speed changes sign, where it sticks.
+/// until the speed changes sign, where it sticks. A sticking brake supplies
+/// that static torque `g_j(q) − τ_drive,j` during the sub-step (and the
+/// joint is put back at its position after it): without it the plant would
+/// let the held joint fall for a sub-step, and through the mass matrix's
+/// coupling push the free joints as if it did.
 #[derive(Clone, Copy, Debug)]
 pub struct Brakes<const N: usize> {
     holding: Option<f64>,
     engaged: [bool; N],
     locked: [Option<f64>; N],
     last_qd: [f64; N],
+    /// The static torque each sticking brake supplies, N·m (N).
+    static_torque: [f64; N],
 }
 
 impl<const N: usize> Brakes<N> {
@@ -550,6 +556,7 @@ impl<const N: usize> Brakes<N> {
             engaged: [false; N],
             locked: [None; N],
             last_qd: [0.0; N],
+            static_torque: [0.0; N],
         }
     }
 
@@ -566,7 +573,8 @@ impl<const N: usize> Brakes<N> {
                 self.last_qd[j] = plant.qd[j];
                 continue;
             }
-            let need = (g[j] - drive_torque[j]).abs();
+            self.static_torque[j] = g[j] - drive_torque[j];
+            let need = self.static_torque[j].abs();
             let qd = plant.qd[j];
             let stopped = qd.abs() < 1e-9 || qd.signum() != self.last_qd[j].signum();
             if self.locked[j].is_some() && need > h {
@@ -579,10 +587,14 @@ impl<const N: usize> Brakes<N> {
     }
 
     /// The brake torque on joint `j` at speed `qd` during a sub-step: the
-    /// slipping brake's Coulomb torque, 0 when released or sticking.
+    /// slipping brake's Coulomb torque, the sticking brake's static torque,
+    /// 0 when released.
     pub fn torque(&self, j: usize, qd: f64) -> f64 {
         match (self.holding, self.engaged.get(j), self.locked.get(j)) {
             (Some(h), Some(true), Some(None)) if qd != 0.0 => -h * qd.signum(),
+            (Some(_), Some(true), Some(Some(_))) => {
+                self.static_torque.get(j).copied().unwrap_or(0.0)
+            }
             _ => 0.0,
         }
     }

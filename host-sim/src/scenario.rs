@@ -427,6 +427,12 @@ pub struct DriveSpec {
     /// Dynamic braking: the firmware shorts the windings on torque off.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub dynamic_braking: bool,
+    /// Joints (0-based) whose motor leads are swapped on the board: the
+    /// bridge turns the motor the other way from what the firmware
+    /// commands, and the firmware is not told (its commissioning check
+    /// must find it and refuse to arm).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub reversed_leads: Vec<usize>,
 }
 
 fn d_supply() -> f64 {
@@ -918,6 +924,12 @@ impl Scenario {
             return Err(whole(format!(
                 "[sim] rate_hz ({}) must be an integer multiple of [control] rate_hz ({})",
                 s.sim.rate_hz, c.rate_hz
+            )));
+        }
+        if let Some(j) = s.drive.reversed_leads.iter().find(|j| **j >= n) {
+            return Err(whole(format!(
+                "[drive] reversed_leads: joint {j} is not in the robot (joints are 0 to {})",
+                n - 1
             )));
         }
         match s.drive.motors.len() {

@@ -184,3 +184,46 @@ fn as5047p_driver_keeps_chip_select_high_long_enough() {
     let _ = bad.read_angle();
     assert!(state.borrow().cs_violations >= 2);
 }
+
+/// A swapped motor lead is found at power-up: the firmware refuses to arm,
+/// nothing is driven, the brakes hold the arm where it was. Paired: the
+/// same board wired right passes, arms and plays the move without a fault.
+#[test]
+fn reversed_motor_lead_fails_commissioning_and_the_firmware_refuses_to_arm() {
+    let out = run(&load("fault_reversed_lead"));
+    let s = &out.summary;
+    assert_eq!(
+        s.commissioning,
+        "joint 2 failed its polarity check (Reversed): refused to arm",
+        "{}",
+        s.text()
+    );
+    assert_eq!(s.final_state, SafetyState::Disarmed);
+    assert!(first(&out).is_none(), "{}", s.text());
+    let states = out.log.column("state").unwrap();
+    assert!(states.iter().all(|x| *x == 0.0), "never armed");
+    let taus = [1, 2].map(|j| out.log.column(&format!("tau_cmd{j}")).unwrap());
+    assert!(
+        taus.iter().all(|t| t.iter().all(|x| *x == 0.0)),
+        "never driven"
+    );
+    let (a, b) = (q_at(&out, 0.0), q_at(&out, 1.499));
+    for j in 0..2 {
+        assert!(
+            (a[j] - b[j]).abs() < 1e-6,
+            "joint {j}: {} -> {}",
+            a[j],
+            b[j]
+        );
+    }
+
+    let mut r = load("fault_reversed_lead");
+    r.scenario.drive.reversed_leads.clear();
+    let ok = run(&r);
+    let s = &ok.summary;
+    assert!(s.commissioning.starts_with("passed"), "{}", s.text());
+    assert_eq!(s.final_state, SafetyState::Running, "{}", s.text());
+    assert!(first(&ok).is_none(), "{}", s.text());
+    // It reached the move's end: the tracking error stays small.
+    assert!(s.joints.iter().all(|j| j.peak_error < 0.01), "{}", s.text());
+}

@@ -127,7 +127,7 @@ enum Half {
 
 /// Travel (in minimum motions from the start) past which the check gives
 /// up instead of letting a joint run away under the test torque.
-const MAX_TRAVEL: f32 = 4.0;
+const MAX_TRAVEL: f32 = 6.0;
 
 /// One joint's polarity check, stepped once per control period.
 #[derive(Clone, Copy, Debug, PartialEq)]

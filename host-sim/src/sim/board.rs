@@ -66,6 +66,8 @@ pub struct Bridge {
     duty: Rc<Cell<u16>>,
     forward: Rc<Cell<bool>>,
     enable: Rc<Cell<bool>>,
+    /// The motor leads are swapped (`[drive] reversed_leads`).
+    reversed: bool,
 }
 
 impl Bridge {
@@ -75,7 +77,7 @@ impl Bridge {
             return 0.0;
         }
         let d = f64::from(self.duty.get()) / f64::from(max.max(1));
-        if self.forward.get() {
+        if self.forward.get() != self.reversed {
             d
         } else {
             -d
@@ -152,6 +154,7 @@ impl<const N: usize> Board<N> {
                 duty,
                 forward,
                 enable,
+                reversed: sc.drive.reversed_leads.contains(&j),
             });
             board.brakes.push(brake_level);
             board.fault_pins.push(fault_level);

@@ -27,7 +27,7 @@ use gearbot_fw::sensing::ModelObserverConfig;
 use gearbot_fw::supervisor::{Fault, FaultSet};
 use gearbot_fw::trajectory::{JointMove, Profile, PushError, Reference};
 use gearbot_fw::{Controller, SafetyState};
-use gearbot_pil::firmware::{self as build, Sensor};
+use gearbot_pil::firmware::{self as build, PowerUp, Sensor, Stage};
 use gearbot_pil::msg::{self, JointSetup, Setup, Step};
 use std::path::Path;
 
@@ -79,6 +79,29 @@ pub trait Firmware<const N: usize> {
     /// The firmware cannot go on (the emulated MCU's link failed); a fault
     /// the firmware handles itself is in the report, not an error.
     fn step(&mut self, news: &News<'_, N>) -> Result<Report<N>>;
+
+    /// One power-up period (commissioning, then arming) with the supply at
+    /// `supply_voltage` V and nothing else to tell: where power-up is
+    /// after it. The emulated MCU does not report its stage, only its
+    /// state: it is [`Stage::Commissioning`] until the image runs.
+    ///
+    /// # Errors
+    /// As [`step`](Self::step).
+    fn bring_up(&mut self, supply_voltage: f64) -> Result<Stage> {
+        let news = News {
+            setpoint: None,
+            moves: &[],
+            payload: None,
+            supply_voltage,
+            duration_ticks: 1,
+        };
+        let report = self.step(&news)?;
+        Ok(if report.state == SafetyState::Running {
+            Stage::Armed
+        } else {
+            Stage::Commissioning(0)
+        })
+    }
 }
 
 /// The firmware configuration a scenario gives, for `board` wired at `q0`.
@@ -180,6 +203,8 @@ type SimDrive = build::Drive<SimPwm, SimPin, SimPin, SimPin, SimInput>;
 /// gearbot-fw compiled for the desktop, on the simulated devices.
 pub struct InProcess<const N: usize> {
     ctrl: Controller<N>,
+    /// Commissioning and arming, until armed.
+    power_up: PowerUp<N>,
     sensors: [Sensor<SimAs5047p, SimDelay, SimCounter>; N],
     drivers: [SimDrive; N],
     /// The previous step's duration, ticks.
@@ -187,12 +212,12 @@ pub struct InProcess<const N: usize> {
 }
 
 impl<const N: usize> InProcess<N> {
-    /// Builds and arms the firmware of `setup` for `model` on `peripherals`
-    /// (one disarmed step reads every joint first, as at power-up).
+    /// Builds the firmware of `setup` for `model` on `peripherals`; its
+    /// first steps are power-up ([`PowerUp`]: the commissioning check of
+    /// every joint, then arming), as on a board.
     ///
     /// # Errors
-    /// A configuration the firmware refuses, naming the joint and field, or
-    /// a refusal to arm.
+    /// A configuration the firmware refuses, naming the joint and field.
     pub fn new(
         model: Model<f32, N>,
         setup: &Setup<N>,
@@ -206,13 +231,11 @@ impl<const N: usize> InProcess<N> {
         }
         let sensors = sensors.try_into().map_err(|_| anyhow!("sensor count"))?;
         let drivers = drivers.try_into().map_err(|_| anyhow!("driver count"))?;
-        let mut sensors: [_; N] = sensors;
-        let mut drivers: [_; N] = drivers;
-        let mut ctrl = build::controller(model, setup)?;
-        build::arm(&mut ctrl, &mut sensors, &mut drivers, setup.supply_voltage)
-            .map_err(|e| anyhow!("arm: {e:?}"))?;
+        let ctrl = build::controller(model, setup)?;
+        let power_up = PowerUp::new(&ctrl).map_err(|e| anyhow!("{e}"))?;
         Ok(Self {
             ctrl,
+            power_up,
             sensors,
             drivers,
             previous_ticks: 1,
@@ -221,6 +244,11 @@ impl<const N: usize> InProcess<N> {
 }
 
 impl<const N: usize> Firmware<N> for InProcess<N> {
+    fn bring_up(&mut self, supply_voltage: f64) -> Result<Stage> {
+        self.power_up_step(supply_voltage);
+        Ok(self.power_up.stage())
+    }
+
     fn step(&mut self, news: &News<'_, N>) -> Result<Report<N>> {
         if let Some(p) = news.payload {
             self.ctrl
@@ -240,6 +268,9 @@ impl<const N: usize> Firmware<N> for InProcess<N> {
                 Err(MoveError::Queue(PushError::Full(_))) => break,
                 Err(e) => bail!("move refused by the firmware: {e:?}"),
             }
+        }
+        if self.power_up.stage() != Stage::Armed {
+            return Ok(self.power_up_step(news.supply_voltage));
         }
         self.ctrl.set_supply_voltage(news.supply_voltage as f32);
         let status = self
@@ -267,6 +298,34 @@ impl<const N: usize> Firmware<N> for InProcess<N> {
             saturated,
             instructions: None,
         })
+    }
+}
+
+impl<const N: usize> InProcess<N> {
+    /// One power-up period: its report, drives as power-up left them.
+    fn power_up_step(&mut self, supply_voltage: f64) -> Report<N> {
+        self.power_up.step(
+            &mut self.ctrl,
+            &mut self.sensors,
+            &mut self.drivers,
+            supply_voltage as f32,
+        );
+        Report {
+            state: self.ctrl.state(),
+            faults: self.ctrl.supervisor().faults(),
+            first_fault: self.ctrl.supervisor().first_fault(),
+            moves_accepted: 0,
+            tau: [0.0; N],
+            q_ref: self.ctrl.reference().q,
+            measured: *self.ctrl.measured(),
+            saturated: [false; N],
+            instructions: None,
+        }
+    }
+
+    /// Where power-up is.
+    pub fn stage(&self) -> Stage {
+        self.power_up.stage()
     }
 }
 

@@ -31,6 +31,7 @@ use gearbot_core::{CoulombModel, Model, RobotSpec};
 use gearbot_fw::supervisor::FaultKind;
 use gearbot_fw::trajectory::{JointMove, Profile, Reference};
 use gearbot_fw::SafetyState;
+use gearbot_pil::firmware::Stage;
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use std::f64::consts::TAU;
@@ -301,8 +302,9 @@ fn closed_loop<const N: usize>(
     instructions: bool,
 ) -> Result<RunOutput> {
     let sc = rig.sc;
-    let mut refs = References::<N>::new(r)?;
     let mut events = Events::new(sc, N);
+    let commissioning = bring_up(&mut rig, &events.active, fw)?;
+    let mut refs = References::<N>::new(r)?;
     let mut log = Log::new(N, instructions);
     let mut tally = Tally::new(N, SafetyState::Running);
     let mut prev: Held<N> = [(0.0, false); N];
@@ -377,6 +379,7 @@ fn closed_loop<const N: usize>(
             wall_time: start.elapsed().as_secs_f64(),
             final_state,
             faults: names,
+            commissioning,
             prismatic: rig
                 .spec
                 .joints
@@ -391,6 +394,90 @@ fn closed_loop<const N: usize>(
         summary,
         joints: N,
     })
+}
+
+/// Longest power-up, s: per joint two halves of at most
+/// [`CommissioningConfig::from_model`](gearbot_fw::control::CommissioningConfig::from_model)'s
+/// 0.5 s each, plus this margin.
+const BRING_UP_MARGIN: f64 = 0.5;
+
+/// Power-up before `t = 0`, as on a board: the firmware commissions every
+/// joint (each moves a little under its test torque, the plant runs) and
+/// arms. Returns what the summary says about it. Nothing is logged; the
+/// run's clock starts once it is over, from wherever the check left the
+/// arm (braked at rest).
+///
+/// The check brakes every joint but the one under test. The arm is
+/// commissioned on its stand, whatever its own brakes (none, or too weak
+/// for the load, as some scenarios have): during power-up every joint whose
+/// brake pin is engaged is held by a brake of [`stand_holding_torque`]; the
+/// scenario's own brakes (or none) take over at `t = 0`.
+fn bring_up<const N: usize>(
+    rig: &mut Rig<'_, N>,
+    active: &events::Active,
+    fw: &mut impl Firmware<N>,
+) -> Result<String> {
+    let own = rig.mech.brakes;
+    rig.mech.brakes = crate::plant::Brakes::new(Some(stand_holding_torque(rig.spec)));
+    let outcome = commission(rig, active, fw);
+    rig.mech.brakes = own;
+    outcome
+}
+
+/// The holding torque of the stand an arm without brakes is commissioned
+/// on, N·m (N): twice the largest joint torque limit (1000 without one), so
+/// that it holds whatever the drives can do.
+fn stand_holding_torque<const N: usize>(spec: &RobotSpec<f64, N>) -> f64 {
+    let largest = spec
+        .joints
+        .iter()
+        .filter_map(|j| j.limits.torque)
+        .fold(0.0f64, f64::max);
+    if largest > 0.0 {
+        2.0 * largest
+    } else {
+        1000.0
+    }
+}
+
+/// The power-up periods of [`bring_up`].
+fn commission<const N: usize>(
+    rig: &mut Rig<'_, N>,
+    active: &events::Active,
+    fw: &mut impl Firmware<N>,
+) -> Result<String> {
+    let sc = rig.sc;
+    let limit = ((N as f64 + BRING_UP_MARGIN) / rig.ctrl_dt).ceil() as usize;
+    for k in 0..limit {
+        let (motor_q, _) = rig.mech.motor_side();
+        rig.board.sample(match sc.sensor.side {
+            crate::scenario::SensorSide::Motor => &motor_q,
+            crate::scenario::SensorSide::Joint => &rig.mech.plant.q,
+        });
+        let stage = fw.bring_up(drives::supply_voltage(sc, active, &rig.drive))?;
+        let t = (k + 1) as f64 * rig.ctrl_dt;
+        match stage {
+            Stage::Armed => return Ok(format!("passed, armed after {t:.3} s")),
+            Stage::Refused(why) => return Ok(format!("{why}")),
+            Stage::Commissioning(_) | Stage::Arming => {}
+        }
+        let held = rig.board.outputs();
+        drives::advance_period(
+            sc,
+            active,
+            &mut rig.mech,
+            &mut rig.drive,
+            &held,
+            &rig.board.brakes_engaged(),
+            rig.substeps,
+            rig.dt,
+            t - limit as f64 * rig.ctrl_dt,
+        )?;
+    }
+    Ok(format!(
+        "not armed after {:.3} s: refused to arm",
+        limit as f64 * rig.ctrl_dt
+    ))
 }
 
 /// A fault as the summary names it: kind, joint, sensor error.

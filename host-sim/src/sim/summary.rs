@@ -39,6 +39,9 @@ pub struct Summary {
     pub final_state: SafetyState,
     /// Latched faults at the end (names).
     pub faults: Vec<String>,
+    /// How power-up went: commissioning passed and armed, or why the
+    /// firmware refused to arm.
+    pub commissioning: String,
     /// The first fault: time, kind, joint.
     pub first_fault: Option<(f64, String)>,
     /// When the controller's state changed: `(t, new state)`.
@@ -102,6 +105,7 @@ impl Summary {
             self.wall_time,
             self.real_time_factor()
         ));
+        s.push_str(&format!("commissioning: {}\n", self.commissioning));
         match &self.first_fault {
             None => s.push_str(&format!("final state: {:?}, no fault\n", self.final_state)),
             Some((t, f)) => s.push_str(&format!(
@@ -219,6 +223,7 @@ impl Tally {
             wall_time: end.wall_time,
             final_state: end.final_state,
             faults: end.faults,
+            commissioning: end.commissioning,
             first_fault: self.first_fault,
             transitions: self.transitions,
             quality: crate::quality::from_log(log, end.prismatic.len()),
@@ -239,6 +244,9 @@ pub struct RunEnd {
     pub final_state: SafetyState,
     /// Latched fault names.
     pub faults: Vec<String>,
+    /// How power-up went: commissioning passed and armed, or why the
+    /// firmware refused to arm.
+    pub commissioning: String,
     /// Which joints are prismatic.
     pub prismatic: Vec<bool>,
 }
