@@ -12,10 +12,10 @@ use embedded_hal::digital::{InputPin, OutputPin};
 use embedded_hal::pwm::SetDutyCycle;
 use embedded_hal::spi::SpiDevice;
 use gearbot_core::{CoulombModel, Model};
-use gearbot_fw::control::{
-    CommandError, Commissioning, CommissioningConfig, CommissioningError, ComputedTorqueGains,
-    ConfigError, PdGains, Polarity, Progress,
-};
+use gearbot_fw::control::{ComputedTorqueGains, ConfigError, PdGains};
+/// Power-up (commissioning, then arming) as every board runs it; host-sim
+/// and the processor-in-the-loop image run it too.
+pub use gearbot_fw::control::{PowerUp, Refusal, Stage};
 use gearbot_fw::drivers::{
     As5047p, As5047pError, Braked, FaultInput, Level, MotorConfig, MotorConfigError, MotorDriver,
     QuadratureEncoder, QuadratureError, DEFAULT_EFFICIENCY_SPEED_SCALE,
@@ -336,116 +336,6 @@ pub const FAULT_KINDS: [FaultKind; 12] = [
     FaultKind::Undervoltage,
     FaultKind::Overvoltage,
 ];
-
-/// Why [`PowerUp`] refuses to arm.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Refusal {
-    /// A joint failed its polarity check.
-    Polarity {
-        /// The joint (0-based).
-        joint: u8,
-        /// What the check found.
-        polarity: Polarity,
-    },
-    /// A sensor or drive failed during commissioning.
-    Commissioning(CommissioningError),
-    /// The controller refused to arm (no reading, unhomed, a fault).
-    Arm(CommandError),
-}
-
-impl core::fmt::Display for Refusal {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        match self {
-            Refusal::Polarity { joint, polarity } => write!(
-                f,
-                "joint {} failed its polarity check ({polarity:?}): refused to arm",
-                joint + 1
-            ),
-            Refusal::Commissioning(e) => write!(f, "{e}: refused to arm"),
-            Refusal::Arm(e) => write!(f, "the controller refused to arm: {e:?}"),
-        }
-    }
-}
-
-/// Where a [`PowerUp`] is.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Stage {
-    /// Checking this joint's polarity.
-    Commissioning(u8),
-    /// Every joint passed: the next period steps once disarmed and arms.
-    Arming,
-    /// Armed: step the controller from now on.
-    Armed,
-    /// Refused for good (the drives stay braked and off).
-    Refused(Refusal),
-}
-
-/// Power-up as a board runs it, one [`step`](Self::step) per control period
-/// until [`Stage::Armed`]: the commissioning check of every joint
-/// ([`Commissioning`], the joints move a little), then one disarmed step
-/// for a fresh reading, then [`Controller::arm`].
-#[derive(Clone, Copy, Debug)]
-pub struct PowerUp<const N: usize> {
-    commissioning: Commissioning<N>,
-    stage: Stage,
-}
-
-impl<const N: usize> PowerUp<N> {
-    /// The model's default test ([`CommissioningConfig::from_model`]) at
-    /// the controller's period.
-    ///
-    /// # Errors
-    /// The commissioning settings' refusal (a bad period).
-    pub fn new(ctrl: &Controller<N>) -> Result<Self, CommissioningError> {
-        let config = CommissioningConfig::from_model(ctrl.model());
-        Ok(Self {
-            commissioning: Commissioning::new(config, ctrl.period())?,
-            stage: Stage::Commissioning(0),
-        })
-    }
-
-    /// Where it is.
-    pub fn stage(&self) -> Stage {
-        self.stage
-    }
-
-    /// One control period with the supply reading `supply` (V). Once
-    /// armed, it does nothing: the caller steps the controller itself.
-    pub fn step<S: JointSensor, A: JointActuator>(
-        &mut self,
-        ctrl: &mut Controller<N>,
-        sensors: &mut [S; N],
-        drives: &mut [A; N],
-        supply: f32,
-    ) -> Stage {
-        self.stage = match self.stage {
-            Stage::Armed => Stage::Armed,
-            Stage::Commissioning(_) => match self.commissioning.step(ctrl, sensors, drives) {
-                Ok(Progress::Testing(j)) => Stage::Commissioning(j),
-                Ok(Progress::Done) => Stage::Arming,
-                Ok(Progress::Failed { joint, polarity }) => {
-                    Stage::Refused(Refusal::Polarity { joint, polarity })
-                }
-                Err(e) => Stage::Refused(Refusal::Commissioning(e)),
-            },
-            Stage::Arming => {
-                ctrl.set_supply_voltage(supply);
-                ctrl.step(sensors, drives, 1);
-                match ctrl.arm() {
-                    Ok(()) => Stage::Armed,
-                    Err(e) => Stage::Refused(Refusal::Arm(e)),
-                }
-            }
-            Stage::Refused(r) => {
-                // Disarmed steps: the brakes hold, the supervisor runs.
-                ctrl.set_supply_voltage(supply);
-                ctrl.step(sensors, drives, 1);
-                Stage::Refused(r)
-            }
-        };
-        self.stage
-    }
-}
 
 /// Every sensor error kind, in discriminant order.
 pub const SENSOR_ERRORS: [SensorErrorKind; 6] = [

@@ -15,6 +15,7 @@
 //! | AS5047P (joint 1 motor) SCK / MISO / MOSI | PA5 / PA6 / PA7 | SPI1, mode 1, 1 MHz, 16-bit |
 //! | AS5047P chip select | PA4 | GPIO |
 //! | quadrature A / B (joint 2 motor) | PB6 / PB7 | TIM4 encoder mode |
+//! | bus voltage (100 kΩ / 5.1 kΩ divider) | PA1 | ADC1 IN1, one conversion per step |
 //! | control tick | — | TIM2 update interrupt, 1 kHz |
 //!
 //! What protects the arm:
@@ -36,24 +37,40 @@
 //!   select high between frames and its 10 ms power-up time before homing.
 //! - **Brown-out**: the BOR level is set to 3 (about 2.8 V) in the option
 //!   bytes if it is not already.
+//! - **Supply**: the bus voltage is measured every step (ADC1, [`supply`])
+//!   and fed to the controller, which trips `Undervoltage` below 36 V (or
+//!   after 3 steps in a row without a conversion) and `Overvoltage` above
+//!   56 V (regeneration), both torque off.
+//! - **Timer**: the controller is built with TIM2's real period (from the
+//!   clock tree, prescaler and reload) and refuses one more than 0.1 % off
+//!   its own (`Controller::new_for_timer`).
+//! - **Wiring polarity**: the controller arms only after every joint has
+//!   passed its commissioning check ([`PowerUp`]) at power-up.
 //! - The step runs with interrupts enabled: the interrupt owns its state,
 //!   no critical section, no `RefCell` on the control path.
+//!
+//! Start-up (see the README for the whole fault / reset / brake flow): the
+//! arm must rest at its joint zero (both encoders are homed there: a homing
+//! routine is out of scope). The interrupt then runs power-up: each joint
+//! in turn, the other braked, is held against gravity and moved a little
+//! each way by a test torque; a joint that moves the wrong way (a swapped
+//! motor lead or encoder) stops it, and the controller never arms. Once
+//! every joint has passed, the controller is armed and the ISR plays the
+//! planar 2R move's end point (closed-form IK, elbow down) as a zero-jerk
+//! joint move.
 //!
 //! Fault / reset / brake flow: a fault ends in torque off with the brakes
 //! engaged (after a controlled stop where the fault allows one). Releasing
 //! the cause and pressing the button (PA0) clears TIM1's break flag, turns
 //! its main output back on, resets the controller (refused while the
-//! condition persists) and re-arms after the next good reading; the brakes
-//! are released only once the controller holds the arm.
-//!
-//! Start-up: the arm must rest at its joint zero (both encoders are homed
-//! there: a homing routine is out of scope), the controller is armed after a
-//! first good reading, and then the ISR plays the planar 2R move's end point
-//! (closed-form IK, elbow down) as a zero-jerk joint move.
+//! condition persists) and re-arms after the next good reading (the
+//! commissioning is kept: a fault does not rewire the arm); the brakes are
+//! released only once the controller holds the arm.
 #![no_std]
 #![no_main]
 
 mod robot;
+mod supply;
 
 use core::cell::RefCell;
 use core::convert::Infallible;
@@ -64,7 +81,9 @@ use embedded_hal::delay::DelayNs;
 use embedded_hal::digital::{ErrorType as PinErrorType, InputPin};
 use embedded_hal::spi::{ErrorKind as SpiErrorKind, ErrorType as SpiErrorType, SpiBus};
 use embedded_hal_bus::spi::ExclusiveDevice;
+use gearbot_core::model::Range;
 use gearbot_core::presets;
+use gearbot_fw::control::{PowerUp, Stage};
 use gearbot_fw::drivers::as5047p::COUNTS_PER_REV;
 use gearbot_fw::drivers::{
     As5047p, Braked, FaultInput, Level, MotorConfig, MotorDriver, QuadratureEncoder,
@@ -79,10 +98,12 @@ use stm32f4xx_hal::gpio::{Input, Output, Pin, PushPull};
 use stm32f4xx_hal::pac::{self, interrupt, Interrupt, SPI1, TIM1, TIM2, TIM4};
 use stm32f4xx_hal::prelude::*;
 use stm32f4xx_hal::qei::Qei;
+use stm32f4xx_hal::rcc::BusTimerClock;
 use stm32f4xx_hal::rcc::Config;
 use stm32f4xx_hal::spi::{Mode, Phase, Polarity, Spi};
 use stm32f4xx_hal::timer::{CounterHz, Event, PwmChannel};
 use stm32f4xx_hal::watchdog::IndependentWatchdog;
+use supply::SupplyAdc;
 
 /// Control period, s (the TIM2 rate below is derived from it).
 const PERIOD: f32 = 0.001;
@@ -95,6 +116,12 @@ const SYSCLK_HZ: u32 = 168_000_000;
 const DEADLINE_CYCLES: u32 = SYSCLK_HZ / RATE_HZ * 6 / 10;
 /// Quadrature encoder lines per motor turn.
 const QUADRATURE_LINES: u32 = 1000;
+/// The bus voltage range the supervisor allows, V: a 48 V supply from
+/// 36 V (brown-out of the bridge) to 56 V (regeneration while braking).
+const SUPPLY_RANGE: Range<f32> = Range {
+    min: 36.0,
+    max: 56.0,
+};
 /// Longest wait on one SPI flag, polls (a 16-bit frame at 1 MHz is 16 µs,
 /// about 2 700 cycles; a poll is a few cycles).
 const SPI_MAX_POLLS: u32 = 10_000;
@@ -315,9 +342,13 @@ struct App {
     tick: CounterHz<TIM2>,
     watchdog: IndependentWatchdog,
     button: Pin<'A', 0, Input>,
+    /// The bus voltage.
+    supply: SupplyAdc,
+    /// Commissioning and the first arm; [`Stage::Armed`] from then on.
+    power_up: PowerUp<2>,
     /// Joint target of the demo move, queued once armed.
     target: Option<[f32; 2]>,
-    /// Arm at the next good reading (start-up and after a reset).
+    /// Re-arm at the next good reading (after a reset).
     arm_pending: bool,
     /// Cycles the previous step took (DWT), for the deadline check.
     last_cycles: u32,
@@ -520,14 +551,33 @@ fn main() -> ! {
         safe_halt()
     }
 
+    // The control tick: started now (its interrupt stays masked until the
+    // handoff) so that the controller can check its real period.
+    let mut tick = dp.TIM2.counter_hz(&mut rcc);
+    if tick.start(RATE_HZ.Hz()).is_err() {
+        safe_halt()
+    }
+    let tick_period = timer_period(&tick, pac::TIM2::timer_clock(&rcc.clocks).raw());
+
     // Controller: computed torque at 30 rad/s, friction compensation sized
-    // from the encoders' speed noise, the step deadline checked.
+    // from the encoders' speed noise, the step deadline and the bus voltage
+    // checked; refused if TIM2 does not run at its period.
     let mut config =
         ControllerConfig::computed_torque(model, PERIOD, 30.0).with_speed_noise(&noise);
     config.supervisor.deadline_ticks = Some(DEADLINE_CYCLES);
-    let Ok(controller) = Controller::<2>::new(config) else {
+    config.supervisor.supply_voltage = Some(SUPPLY_RANGE);
+    let Ok(controller) = Controller::<2>::new_for_timer(config, tick_period) else {
         safe_halt()
     };
+    // Power-up: the model's default commissioning test (5 % of each
+    // torque limit, 0.01 rad each way). A board that stores a passed check
+    // in flash (with the invert settings it validated) would instead hand
+    // `Commissioned::restored(j)` to the controller for each joint.
+    let Ok(power_up) = PowerUp::new(&controller) else {
+        safe_halt()
+    };
+    let _pa1 = gpioa.pa1.into_analog();
+    let supply = SupplyAdc::new(dp.ADC1, &dp.ADC_COMMON, &mut rcc);
     let mv = presets::PLANAR_2R_MOVE;
     let l = presets::PLANAR_2R_LINK_LENGTH as f32;
     let target = ik::planar_2r(mv.end[0] as f32, mv.end[1] as f32, l, l, Elbow::Down).ok();
@@ -537,10 +587,6 @@ fn main() -> ! {
     watchdog.stop_on_debug(&dp.DBGMCU, true);
     watchdog.start(5.millis());
 
-    let mut tick = dp.TIM2.counter_hz(&mut rcc);
-    if tick.start(RATE_HZ.Hz()).is_err() {
-        safe_halt()
-    }
     tick.listen(Event::Update);
     cortex_m::interrupt::free(|cs| {
         if let Ok(mut slot) = HANDOFF.borrow(cs).try_borrow_mut() {
@@ -551,8 +597,10 @@ fn main() -> ! {
                 tick,
                 watchdog,
                 button: gpioa.pa0.into_input(),
+                supply,
+                power_up,
                 target,
-                arm_pending: true,
+                arm_pending: false,
                 last_cycles: 0,
             });
         }
@@ -562,6 +610,20 @@ fn main() -> ! {
     loop {
         cortex_m::asm::wfi();
     }
+}
+
+/// TIM2's real period, s: `(PSC + 1)(ARR + 1) / f_timer` as the HAL set
+/// them (not the rate asked for, which integer dividers may miss).
+fn timer_period(tick: &CounterHz<TIM2>, timer_clock_hz: u32) -> f32 {
+    let _ = tick; // the registers below are the ones it programmed
+                  // SAFETY: read-only accesses of TIM2's prescaler and reload registers.
+    let tim2 = unsafe { &*pac::TIM2::ptr() };
+    let psc = tim2.psc().read().psc().bits();
+    let arr = tim2.arr().read().bits();
+    // In f32 (no soft double on the board): ticks per period ≤ 2^48 and a
+    // clock of a few 10 MHz keep 24 bits of precision, 6e-8 relative.
+    let ticks = (u64::from(psc) + 1) * (u64::from(arr) + 1);
+    ticks as f32 / timer_clock_hz as f32
 }
 
 /// The reset flow (button pressed while torque is off): clear the timer's
@@ -584,6 +646,34 @@ fn reset_faults(app: &mut App) {
     }
 }
 
+/// One control step, then the fault / reset flow: a reset (button, torque
+/// off) re-arms at the next good reading.
+fn control_step(app: &mut App) {
+    let status = app
+        .controller
+        .step(&mut app.sensors, &mut app.drives, app.last_cycles);
+    match status.state {
+        SafetyState::Disarmed if app.arm_pending => {
+            // Arming needs a good reading of every joint (this step's).
+            app.arm_pending = app.controller.arm().is_err();
+        }
+        SafetyState::TorqueOff if app.button.is_high() => reset_faults(app),
+        _ => {}
+    }
+}
+
+/// Queues the demo move once, after the first arm.
+fn queue_demo_move(app: &mut App) {
+    if let Some(target) = app.target.take() {
+        let m = JointMove {
+            target,
+            duration: presets::PLANAR_2R_MOVE.duration as f32,
+            profile: Profile::ZeroJerk,
+        };
+        let _ = app.controller.push_move(m);
+    }
+}
+
 #[interrupt]
 fn TIM2() {
     static mut APP: Option<App> = None;
@@ -599,26 +689,22 @@ fn TIM2() {
     let Some(app) = APP.as_mut() else { return };
     app.tick.clear_flags(stm32f4xx_hal::timer::Flag::Update);
     let start = DWT::cycle_count();
-    let status = app
-        .controller
-        .step(&mut app.sensors, &mut app.drives, app.last_cycles);
-    match status.state {
-        SafetyState::Disarmed if app.arm_pending => {
-            // Arming needs a good reading of every joint (this step's).
-            if app.controller.arm().is_ok() {
-                app.arm_pending = false;
-                if let Some(target) = app.target.take() {
-                    let m = JointMove {
-                        target,
-                        duration: presets::PLANAR_2R_MOVE.duration as f32,
-                        profile: Profile::ZeroJerk,
-                    };
-                    let _ = app.controller.push_move(m);
-                }
-            }
+    // The conversion the previous step started; none: the supervisor
+    // counts the step as undervoltage (see `supply`).
+    let volts = app.supply.read();
+    if app.power_up.stage() == Stage::Armed {
+        if let Some(v) = volts {
+            app.controller.set_supply_voltage(v);
         }
-        SafetyState::TorqueOff if app.button.is_high() => reset_faults(app),
-        _ => {}
+        control_step(app);
+    } else if app.power_up.step(
+        &mut app.controller,
+        &mut app.sensors,
+        &mut app.drives,
+        volts,
+    ) == Stage::Armed
+    {
+        queue_demo_move(app);
     }
     app.last_cycles = DWT::cycle_count().wrapping_sub(start);
     // A good step: it completed within its deadline.

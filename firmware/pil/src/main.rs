@@ -28,7 +28,7 @@ use gearbot_core::Model;
 use gearbot_fw::control::MoveError;
 use gearbot_fw::trajectory::{JointMove, Profile, PushError, Reference};
 use gearbot_fw::{Controller, SafetyState, StepStatus};
-use gearbot_pil::firmware::{self, Sensor};
+use gearbot_pil::firmware::{self, PowerUp, Sensor, Stage};
 use gearbot_pil::msg::{self, Done, Hello, JointDone, Kind, Setup, Step};
 use link::{Link, LinkError};
 use periph::{LatchPin, LatchPwm, LinkCounter, LinkDelay, LinkInput, LinkSpi};
@@ -141,8 +141,9 @@ fn session(link: &RefCell<Link>, latches: &Latches) -> Result<(), Error> {
     let mut sensors = sensors(link, &setup, latches)?;
     let mut motors = motors(&model, &setup, latches)?;
     let mut ctrl: Controller<N> = firmware::controller(model, &setup).map_err(Error::Build)?;
-    firmware::arm(&mut ctrl, &mut sensors, &mut motors, setup.supply_voltage)
-        .map_err(|_| Error::Arm)?;
+    // Power-up runs in the first steps, as on a board: the commissioning
+    // check of every joint (the host's plant moves under it), then arming.
+    let mut power_up = PowerUp::new(&ctrl).map_err(|_| Error::Arm)?;
     link.borrow_mut()
         .send(Kind::Ready, |_| {})
         .map_err(Error::Link)?;
@@ -157,7 +158,19 @@ fn session(link: &RefCell<Link>, latches: &Latches) -> Result<(), Error> {
         let (accepted, refused) = apply_news(&mut ctrl, &step, latches);
         let (status, instructions) = {
             link.borrow_mut().watch.start();
-            let status = ctrl.step(&mut sensors, &mut motors, elapsed);
+            let status = if power_up.stage() == Stage::Armed {
+                ctrl.step(&mut sensors, &mut motors, elapsed)
+            } else {
+                let supply = step.supply_voltage.or(Some(setup.supply_voltage));
+                power_up.step(&mut ctrl, &mut sensors, &mut motors, supply);
+                StepStatus {
+                    state: ctrl.state(),
+                    tripped: None,
+                    faults: ctrl.supervisor().faults(),
+                    tau: [0.0; N],
+                    error: [0.0; N],
+                }
+            };
             stall(step.stall_instructions);
             let mut l = link.borrow_mut();
             l.watch.pause();

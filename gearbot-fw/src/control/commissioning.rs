@@ -31,7 +31,7 @@
 //! operator watching the arm — can tell.)
 
 use super::controller::Controller;
-use super::SafetyState;
+use super::{CommandError, SafetyState};
 use crate::hal::{JointActuator, JointSensor, JointState};
 use gearbot_core::model::JointKind;
 use gearbot_core::Model;
@@ -280,16 +280,19 @@ pub struct CommissioningConfig<const N: usize> {
 
 impl<const N: usize> CommissioningConfig<N> {
     /// Defaults from the model: `δ` 5 % of the joint's torque limit (1 N·m
-    /// or N without one), 0.01 rad (revolute) or 2 mm (prismatic) of motion,
-    /// at most 0.5 s per half.
+    /// or N without one) but at least twice its dry friction (the test must
+    /// overcome it both ways; see [`dry_friction_bound`]) and at most half
+    /// the limit; 0.01 rad (revolute) or 2 mm (prismatic) of motion; at most
+    /// 0.5 s per half.
     pub fn from_model(model: &Model<f32, N>) -> Self {
         let limits = model.limits();
         Self {
             torque: core::array::from_fn(|j| {
-                limits
-                    .get(j)
-                    .and_then(|l| l.torque)
+                let limit = limits.get(j).and_then(|l| l.torque);
+                let delta = limit
                     .map_or(1.0, |t| 0.05 * t)
+                    .max(2.0 * dry_friction_bound(model, j));
+                limit.map_or(delta, |t| delta.min(0.5 * t))
             }),
             min_motion: core::array::from_fn(|j| match model.bodies().get(j).map(|b| b.kind) {
                 Some(JointKind::Prismatic) => 0.002,
@@ -298,6 +301,27 @@ impl<const N: usize> CommissioningConfig<N> {
             half_time: 0.5,
         }
     }
+}
+
+/// An upper estimate of joint `j`'s dry friction at rest, N·m (N): its
+/// larger Coulomb level plus, with load-dependent friction, `c (d/2) W`
+/// (revolute) or `c W` (prismatic) where `W` is the weight of every link
+/// from `j` outwards and the payload (the bearing load cannot exceed it in
+/// a serial chain at rest).
+pub fn dry_friction_bound<const N: usize>(model: &Model<f32, N>, j: usize) -> f32 {
+    let f = model.friction(j);
+    let coulomb = f.coulomb_positive.abs().max(f.coulomb_negative.abs());
+    let Some(load) = f.load else {
+        return coulomb;
+    };
+    let mass: f32 = (j..N).map(|i| model.augmented_link(i).mass).sum::<f32>()
+        + model.payload().map_or(0.0, |p| p.mass);
+    let weight = mass * model.gravity().norm();
+    let arm = match model.bodies().get(j).map(|b| b.kind) {
+        Some(JointKind::Prismatic) => 1.0,
+        _ => 0.5 * load.shaft_diameter,
+    };
+    coulomb + load.coefficient * arm * weight
 }
 
 /// How far a [`Commissioning`] has come.
@@ -466,5 +490,133 @@ impl<const N: usize> Commissioning<N> {
                 Ok(failed)
             }
         }
+    }
+}
+
+/// Why [`PowerUp`] refuses to arm.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Refusal {
+    /// A joint failed its polarity check.
+    Polarity {
+        /// The joint (0-based).
+        joint: u8,
+        /// What the check found.
+        polarity: Polarity,
+    },
+    /// A sensor or drive failed during commissioning.
+    Commissioning(CommissioningError),
+    /// The controller refused to arm (no reading, unhomed, a fault).
+    Arm(CommandError),
+}
+
+impl core::fmt::Display for Refusal {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Refusal::Polarity { joint, polarity } => write!(
+                f,
+                "joint {} failed its polarity check ({polarity:?}): refused to arm",
+                joint + 1
+            ),
+            Refusal::Commissioning(e) => write!(f, "{e}: refused to arm"),
+            Refusal::Arm(e) => write!(f, "the controller refused to arm: {e:?}"),
+        }
+    }
+}
+
+/// Where a [`PowerUp`] is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Stage {
+    /// Checking this joint's polarity.
+    Commissioning(u8),
+    /// Every joint passed: the next period steps once disarmed and arms.
+    Arming,
+    /// Armed: step the controller from now on.
+    Armed,
+    /// Refused for good (the drives stay braked and off).
+    Refused(Refusal),
+}
+
+/// Power-up as a board runs it, one [`step`](Self::step) per control period
+/// until [`Stage::Armed`]: the commissioning check of every joint
+/// ([`Commissioning`], the joints move a little), then one disarmed step
+/// for a fresh reading, then [`Controller::arm`].
+#[derive(Clone, Copy, Debug)]
+pub struct PowerUp<const N: usize> {
+    commissioning: Commissioning<N>,
+    stage: Stage,
+}
+
+impl<const N: usize> PowerUp<N> {
+    /// The model's default test ([`CommissioningConfig::from_model`]) at
+    /// the controller's period.
+    ///
+    /// # Errors
+    /// The commissioning settings' refusal (a bad period).
+    pub fn new<const Q: usize, const L: usize>(
+        ctrl: &Controller<N, Q, L>,
+    ) -> Result<Self, CommissioningError> {
+        let config = CommissioningConfig::from_model(ctrl.model());
+        Ok(Self {
+            commissioning: Commissioning::new(config, ctrl.period())?,
+            stage: Stage::Commissioning(0),
+        })
+    }
+
+    /// Where it is.
+    pub fn stage(&self) -> Stage {
+        self.stage
+    }
+
+    /// One control period with the supply reading `supply` (V; `None`: no
+    /// reading this period, which the supervisor counts as undervoltage
+    /// when a supply range is set). Once armed, it does nothing: the caller
+    /// steps the controller itself (and re-arms it with
+    /// [`Controller::arm`] after a reset: commissioning is kept).
+    pub fn step<S, A, const Q: usize, const L: usize>(
+        &mut self,
+        ctrl: &mut Controller<N, Q, L>,
+        sensors: &mut [S; N],
+        drives: &mut [A; N],
+        supply: Option<f32>,
+    ) -> Stage
+    where
+        S: JointSensor,
+        A: JointActuator,
+    {
+        self.stage = match self.stage {
+            Stage::Armed => Stage::Armed,
+            Stage::Commissioning(_) => match self.commissioning.step(ctrl, sensors, drives) {
+                Ok(Progress::Testing(j)) => Stage::Commissioning(j),
+                Ok(Progress::Done) => Stage::Arming,
+                Ok(Progress::Failed { joint, polarity }) => {
+                    Stage::Refused(Refusal::Polarity { joint, polarity })
+                }
+                Err(e) => Stage::Refused(Refusal::Commissioning(e)),
+            },
+            Stage::Arming => {
+                feed(ctrl, supply);
+                ctrl.step(sensors, drives, 0);
+                match ctrl.arm() {
+                    Ok(()) => Stage::Armed,
+                    Err(e) => Stage::Refused(Refusal::Arm(e)),
+                }
+            }
+            Stage::Refused(r) => {
+                // Disarmed steps: the brakes hold, the supervisor runs.
+                feed(ctrl, supply);
+                ctrl.step(sensors, drives, 0);
+                Stage::Refused(r)
+            }
+        };
+        self.stage
+    }
+}
+
+fn feed<const N: usize, const Q: usize, const L: usize>(
+    ctrl: &mut Controller<N, Q, L>,
+    supply: Option<f32>,
+) {
+    if let Some(v) = supply {
+        ctrl.set_supply_voltage(v);
     }
 }

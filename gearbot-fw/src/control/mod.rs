@@ -7,7 +7,7 @@ mod stop;
 
 pub use commissioning::{
     Commissioned, Commissioning, CommissioningConfig, CommissioningError, Polarity, PolarityCheck,
-    Progress,
+    PowerUp, Progress, Refusal, Stage,
 };
 pub use controller::{
     CommandError, ConfigError, Controller, ControllerConfig, MoveError, SafetyState, StepStatus,

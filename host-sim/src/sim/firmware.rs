@@ -82,12 +82,13 @@ pub trait Firmware<const N: usize> {
 
     /// One power-up period (commissioning, then arming) with the supply at
     /// `supply_voltage` V and nothing else to tell: where power-up is
-    /// after it. The emulated MCU does not report its stage, only its
-    /// state: it is [`Stage::Commissioning`] until the image runs.
+    /// after it, and the step's report. The emulated MCU does not report
+    /// its stage, only its state: it is [`Stage::Commissioning`] until the
+    /// image runs.
     ///
     /// # Errors
     /// As [`step`](Self::step).
-    fn bring_up(&mut self, supply_voltage: f64) -> Result<Stage> {
+    fn bring_up(&mut self, supply_voltage: f64) -> Result<(Stage, Report<N>)> {
         let news = News {
             setpoint: None,
             moves: &[],
@@ -96,11 +97,12 @@ pub trait Firmware<const N: usize> {
             duration_ticks: 1,
         };
         let report = self.step(&news)?;
-        Ok(if report.state == SafetyState::Running {
+        let stage = if report.state == SafetyState::Running {
             Stage::Armed
         } else {
             Stage::Commissioning(0)
-        })
+        };
+        Ok((stage, report))
     }
 }
 
@@ -244,9 +246,9 @@ impl<const N: usize> InProcess<N> {
 }
 
 impl<const N: usize> Firmware<N> for InProcess<N> {
-    fn bring_up(&mut self, supply_voltage: f64) -> Result<Stage> {
-        self.power_up_step(supply_voltage);
-        Ok(self.power_up.stage())
+    fn bring_up(&mut self, supply_voltage: f64) -> Result<(Stage, Report<N>)> {
+        let report = self.power_up_step(supply_voltage);
+        Ok((self.power_up.stage(), report))
     }
 
     fn step(&mut self, news: &News<'_, N>) -> Result<Report<N>> {
@@ -308,7 +310,7 @@ impl<const N: usize> InProcess<N> {
             &mut self.ctrl,
             &mut self.sensors,
             &mut self.drivers,
-            supply_voltage as f32,
+            Some(supply_voltage as f32),
         );
         Report {
             state: self.ctrl.state(),

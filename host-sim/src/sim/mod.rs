@@ -303,7 +303,7 @@ fn closed_loop<const N: usize>(
 ) -> Result<RunOutput> {
     let sc = rig.sc;
     let mut events = Events::new(sc, N);
-    let commissioning = bring_up(&mut rig, &events.active, fw)?;
+    let commissioning = bring_up(&mut rig, &events.active, fw, instructions)?;
     let mut refs = References::<N>::new(r)?;
     let mut log = Log::new(N, instructions);
     let mut tally = Tally::new(N, SafetyState::Running);
@@ -416,10 +416,11 @@ fn bring_up<const N: usize>(
     rig: &mut Rig<'_, N>,
     active: &events::Active,
     fw: &mut impl Firmware<N>,
+    instructions: bool,
 ) -> Result<String> {
     let own = rig.mech.brakes;
     rig.mech.brakes = crate::plant::Brakes::new(Some(stand_holding_torque(rig.spec)));
-    let outcome = commission(rig, active, fw);
+    let outcome = commission(rig, active, fw, instructions);
     rig.mech.brakes = own;
     outcome
 }
@@ -441,27 +442,37 @@ fn stand_holding_torque<const N: usize>(spec: &RobotSpec<f64, N>) -> f64 {
 }
 
 /// The power-up periods of [`bring_up`].
+///
+/// # Errors
+/// The firmware's, or [`Diverged`] with the power-up steps logged (at
+/// `t < 0`) when the plant diverges under the test torques.
 fn commission<const N: usize>(
     rig: &mut Rig<'_, N>,
     active: &events::Active,
     fw: &mut impl Firmware<N>,
+    instructions: bool,
 ) -> Result<String> {
     let sc = rig.sc;
     let limit = ((N as f64 + BRING_UP_MARGIN) / rig.ctrl_dt).ceil() as usize;
+    // Kept only to be handed back if the plant diverges.
+    let mut log = Log::new(N, instructions);
     for k in 0..limit {
         let (motor_q, _) = rig.mech.motor_side();
         rig.board.sample(match sc.sensor.side {
             crate::scenario::SensorSide::Motor => &motor_q,
             crate::scenario::SensorSide::Joint => &rig.mech.plant.q,
         });
-        let stage = fw.bring_up(drives::supply_voltage(sc, active, &rig.drive))?;
-        let t = (k + 1) as f64 * rig.ctrl_dt;
+        let (stage, report) = fw.bring_up(drives::supply_voltage(sc, active, &rig.drive))?;
+        let elapsed = (k + 1) as f64 * rig.ctrl_dt;
         match stage {
-            Stage::Armed => return Ok(format!("passed, armed after {t:.3} s")),
+            Stage::Armed => return Ok(format!("passed, armed after {elapsed:.3} s")),
             Stage::Refused(why) => return Ok(format!("{why}")),
             Stage::Commissioning(_) | Stage::Arming => {}
         }
         let held = rig.board.outputs();
+        // Power-up's clock: negative, the run starts at 0.
+        let t = (k as f64 - limit as f64) * rig.ctrl_dt;
+        log.push(&log_row(rig, active, &report, &held, t));
         drives::advance_period(
             sc,
             active,
@@ -471,8 +482,12 @@ fn commission<const N: usize>(
             &rig.board.brakes_engaged(),
             rig.substeps,
             rig.dt,
-            t - limit as f64 * rig.ctrl_dt,
-        )?;
+            t,
+        )
+        .map_err(|e| Diverged {
+            message: format!("{e} (during power-up, under the commissioning test torques)"),
+            log: std::mem::take(&mut log),
+        })?;
     }
     Ok(format!(
         "not armed after {:.3} s: refused to arm",
