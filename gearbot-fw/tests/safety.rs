@@ -1219,3 +1219,135 @@ fn commissioned<const N: usize, const Q: usize, const L: usize>(
     }
     ctl
 }
+
+// ------------------------------------------------------------ NaN audit
+//
+// Every comparison of a safety check against a limit is written so that a
+// NaN fails it (`!(x <= lim)`); these are the paths the supervisor's own
+// tests and fuzz (`tests/supervisor.rs`) do not reach.
+
+/// A NaN supply reading is undervoltage (not "in range"), debounced like
+/// any other: three in a row trip, torque off; the drives never get it.
+#[test]
+fn nan_supply_reading_trips_undervoltage_and_is_not_fed_to_the_drives() {
+    use gearbot_core::model::Range;
+    let mut c = config();
+    c.supervisor.supply_voltage = Some(Range {
+        min: 20.0,
+        max: 52.0,
+    });
+    let mut rig = Rig::with(c);
+    rig.ctl.set_supply_voltage(48.0);
+    rig.step();
+    rig.ctl.arm().unwrap();
+    let mut n = 0;
+    let s = loop {
+        rig.ctl.set_supply_voltage(f32::NAN);
+        n += 1;
+        let s = rig.step();
+        if s.tripped.is_some() || n > 10 {
+            break s;
+        }
+    };
+    assert_eq!(n, 3);
+    assert_eq!(s.tripped.unwrap().kind, FaultKind::Undervoltage);
+    assert_eq!(s.state, SafetyState::TorqueOff);
+    // The controller hands the reading on (the drive ignores nonsense,
+    // `motor_driver_duty_follows_the_fed_supply_voltage`).
+    assert!(rig.drives[0].supply.is_some_and(f32::is_nan));
+}
+
+/// The control timer's period against the controller's: NaN, ∞ and a
+/// mismatch beyond 0.1 % are refused; a match within it is accepted.
+#[test]
+fn timer_period_must_match_the_controller_period() {
+    use gearbot_fw::control::{ConfigError, TIMER_PERIOD_TOLERANCE};
+    for bad in [f32::NAN, f32::INFINITY, -T, 0.0, T * 1.002, T * 0.998] {
+        assert_eq!(
+            Controller::<2>::new_for_timer(config(), bad).err(),
+            Some(ConfigError::TimerPeriod),
+            "{bad}"
+        );
+    }
+    for good in [T, T * (1.0 + 0.5 * TIMER_PERIOD_TOLERANCE), T * 0.9995] {
+        assert!(
+            Controller::<2>::new_for_timer(config(), good).is_ok(),
+            "{good}"
+        );
+    }
+    // A NaN controller period is still the controller's own error.
+    let mut c = config();
+    c.period = f32::NAN;
+    assert!(Controller::<2>::new_for_timer(c, T).is_err());
+}
+
+/// Moves and set-points with a NaN anywhere are refused before they reach
+/// the queue or the reference; so is a NaN speed noise and a NaN gain.
+#[test]
+fn nan_commands_are_refused_before_they_reach_the_reference() {
+    let mut rig = Rig::armed(config());
+    let m = |target: [f32; 2], duration: f32| JointMove {
+        target,
+        duration,
+        profile: Profile::Quintic,
+    };
+    for bad in [m([f32::NAN, 0.2], 1.0), m([0.1, 0.2], f32::NAN)] {
+        assert!(rig.ctl.push_move(bad).is_err(), "{bad:?}");
+    }
+    assert_eq!(rig.ctl.queue_status(), (0, false));
+    let sp = |q: [f32; 2], qd: [f32; 2], qdd: [f32; 2]| Reference { q, qd, qdd };
+    for bad in [
+        sp([f32::NAN, 0.2], [0.0; 2], [0.0; 2]),
+        sp(HOME, [0.0, f32::NAN], [0.0; 2]),
+        sp(HOME, [0.0; 2], [f32::NAN, 0.0]),
+    ] {
+        assert_eq!(
+            rig.ctl.stream_setpoint(bad),
+            Err(MoveError::NonFinite),
+            "{bad:?}"
+        );
+    }
+    assert!(rig.step().tripped.is_none());
+    let before = config().friction;
+    let after = config().with_speed_noise(&[0.1, f32::NAN]).friction;
+    assert_eq!(before, after, "NaN noise leaves the friction scale alone");
+    assert!(rig
+        .ctl
+        .set_mode(ControlMode::Pd(PdGains {
+            kp: [f32::NAN, 1.0],
+            kd: [1.0; 2],
+        }))
+        .is_err());
+}
+
+/// The stop deceleration the torque allows at a NaN pose is the fallback,
+/// never NaN (a NaN deceleration would never bring the stop to rest).
+#[test]
+fn stop_deceleration_at_a_nan_pose_falls_back() {
+    use gearbot_fw::supervisor::stop_deceleration_from_torque;
+    let model = planar_2r::<f32>(3).unwrap();
+    let mut data = gearbot_core::Data::new();
+    let a =
+        stop_deceleration_from_torque(&model, &mut data, &[Some(800.0); 2], &[f32::NAN, 0.0], 10.0);
+    assert_eq!(a, [10.0; 2]);
+    let a = stop_deceleration_from_torque(&model, &mut data, &[Some(800.0); 2], &[0.0; 2], 10.0);
+    assert!(
+        a.iter().all(|x| x.is_finite() && *x > 0.0 && *x != 10.0),
+        "{a:?}"
+    );
+}
+
+/// A NaN speed while a controlled stop starts: the stop reference stays
+/// finite (its speed is taken as 0), and the NaN state trips NonFinite,
+/// torque off, in the same step.
+#[test]
+fn nan_speed_at_a_controlled_stop_trips_torque_off() {
+    let mut c = config();
+    c.supervisor.following_error = [Some(0.05); 2];
+    let mut rig = Rig::armed(c);
+    rig.sensors[0].state.velocity = f32::NAN;
+    let s = rig.step();
+    assert_eq!(s.state, SafetyState::TorqueOff);
+    assert!(s.faults.contains(FaultKind::NonFinite));
+    assert!(s.tau.iter().all(|t| *t == 0.0));
+}
