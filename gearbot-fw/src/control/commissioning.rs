@@ -14,7 +14,8 @@
 //! model's holding torque at the pose where the check starts) and then
 //! applies a small test torque `δ` the positive way until the sensor has
 //! moved `min_motion` the positive way, then `δ` the negative way until it
-//! has come back `min_motion` from the highest point reached. Both halves
+//! is back where it started (so at least `min_motion` below the highest
+//! point reached, and the arm is left about where it was). Both halves
 //! matter: with a reversed axis the drive applies `−(g + δ)` and then
 //! `−(g − δ)`, so the joint accelerates by `−2g ∓ δ` — a large holding
 //! torque `g` of the right sign can make the first half move the positive
@@ -121,7 +122,8 @@ impl Commissioned {
 enum Half {
     /// Applying `hold + δ`, waiting for `+min_motion`.
     Push,
-    /// Applying `hold − δ`, waiting to come back `min_motion` from `peak`.
+    /// Applying `hold − δ`, waiting to come back to the start (at least
+    /// `min_motion` below `peak`, the highest point of the push).
     Return { peak: f32 },
 }
 
@@ -249,7 +251,9 @@ impl PolarityCheck {
             Half::Return { peak } => {
                 let peak = if q > peak { q } else { peak };
                 self.half = Half::Return { peak };
-                if q <= peak - min {
+                // Back at the start (so at least `min` below the peak): the
+                // check leaves the joint about where it found it.
+                if q <= start {
                     Polarity::Correct
                 } else if !(moved < MAX_TRAVEL * min) || self.step > self.steps {
                     Polarity::Inconsistent
