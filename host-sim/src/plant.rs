@@ -560,12 +560,24 @@ impl<const N: usize> Brakes<N> {
         }
     }
 
-    /// Before a sub-step: which brakes are engaged, and which of those stick.
-    pub fn update(&mut self, plant: &mut Plant<N>, engaged: &[bool; N], drive_torque: &[f64; N]) {
+    /// Before a sub-step of `dt` s: which brakes are engaged, and which of
+    /// those stick. A slipping joint sticks once its speed changes sign, or
+    /// once the torque left after holding, `τ_hold − |g_j − τ_drive,j|`,
+    /// would stop it within the sub-step (`|qd_j| M_jj ≤ (τ_hold − need) dt`):
+    /// otherwise a strong brake's `−τ_hold sign(qd)`, flipping sign between
+    /// the integrator's stages, cancels out and a slow joint creeps on.
+    pub fn update(
+        &mut self,
+        plant: &mut Plant<N>,
+        engaged: &[bool; N],
+        drive_torque: &[f64; N],
+        dt: f64,
+    ) {
         let Some(h) = self.holding else {
             return;
         };
         let g = plant.gravity_torques();
+        let m = *gearbot_core::algorithm::crba(&plant.model, &mut plant.data, &plant.q);
         for j in 0..N {
             self.engaged[j] = engaged[j];
             if !engaged[j] {
@@ -576,7 +588,8 @@ impl<const N: usize> Brakes<N> {
             self.static_torque[j] = g[j] - drive_torque[j];
             let need = self.static_torque[j].abs();
             let qd = plant.qd[j];
-            let stopped = qd.abs() < 1e-9 || qd.signum() != self.last_qd[j].signum();
+            let stoppable = qd.abs() * m[j][j] <= (h - need) * dt;
+            let stopped = qd.abs() < 1e-9 || qd.signum() != self.last_qd[j].signum() || stoppable;
             if self.locked[j].is_some() && need > h {
                 self.locked[j] = None; // overloaded: slips
             } else if self.locked[j].is_none() && stopped && need <= h {

@@ -532,7 +532,9 @@ impl core::fmt::Display for Refusal {
 pub enum Stage {
     /// Checking this joint's polarity.
     Commissioning(u8),
-    /// Every joint passed: the next period steps once disarmed and arms.
+    /// Every joint passed: disarmed steps for [`POWER_UP_SETTLE`] (the
+    /// brakes stop the last joint tested, the observers settle on the
+    /// joints at rest), then the controller arms.
     Arming,
     /// Armed: step the controller from now on.
     Armed,
@@ -542,13 +544,21 @@ pub enum Stage {
 
 /// Power-up as a board runs it, one [`step`](Self::step) per control period
 /// until [`Stage::Armed`]: the commissioning check of every joint
-/// ([`Commissioning`], the joints move a little), then one disarmed step
-/// for a fresh reading, then [`Controller::arm`].
+/// ([`Commissioning`], the joints move a little), then disarmed steps for
+/// [`POWER_UP_SETTLE`], then [`Controller::arm`].
 #[derive(Clone, Copy, Debug)]
 pub struct PowerUp<const N: usize> {
     commissioning: Commissioning<N>,
     stage: Stage,
+    /// Disarmed steps left before arming.
+    settle: u32,
 }
+
+/// Time between the last joint's check and arming, s: the speed
+/// estimates must have come down from the test motion (a 300 rad/s
+/// observer settles in about 15 ms), or the first step would damp a speed
+/// that is not there.
+pub const POWER_UP_SETTLE: f32 = 0.05;
 
 impl<const N: usize> PowerUp<N> {
     /// The model's default test ([`CommissioningConfig::from_model`]) at
@@ -560,9 +570,12 @@ impl<const N: usize> PowerUp<N> {
         ctrl: &Controller<N, Q, L>,
     ) -> Result<Self, CommissioningError> {
         let config = CommissioningConfig::from_model(ctrl.model());
+        let settle = libm::ceilf(POWER_UP_SETTLE / ctrl.period());
         Ok(Self {
             commissioning: Commissioning::new(config, ctrl.period())?,
             stage: Stage::Commissioning(0),
+            // The period is validated positive and finite: a small count.
+            settle: if settle >= 1.0 { settle as u32 } else { 1 },
         })
     }
 
@@ -597,6 +610,12 @@ impl<const N: usize> PowerUp<N> {
                 }
                 Err(e) => Stage::Refused(Refusal::Commissioning(e)),
             },
+            Stage::Arming if self.settle > 0 => {
+                feed(ctrl, supply);
+                ctrl.step(sensors, drives, 0);
+                self.settle -= 1;
+                Stage::Arming
+            }
             Stage::Arming => {
                 feed(ctrl, supply);
                 ctrl.step(sensors, drives, 0);

@@ -7,7 +7,7 @@ mod stop;
 
 pub use commissioning::{
     Commissioned, Commissioning, CommissioningConfig, CommissioningError, Polarity, PolarityCheck,
-    PowerUp, Progress, Refusal, Stage,
+    PowerUp, Progress, Refusal, Stage, POWER_UP_SETTLE,
 };
 pub use controller::{
     CommandError, ConfigError, Controller, ControllerConfig, MoveError, SafetyState, StepStatus,

@@ -145,7 +145,7 @@ pub fn advance_period<const N: usize>(
             drv[j].joint_torque(i, motor_qd[j]) + dist[j]
         });
         mech.brakes
-            .update(&mut mech.plant, brakes_engaged, &pushing);
+            .update(&mut mech.plant, brakes_engaged, &pushing, dt);
         let br = mech.brakes;
         // Drive torques at motor-side speeds `qd`.
         let torque = |qd: &[f64; N]| -> [f64; N] {

@@ -425,9 +425,9 @@ fn bring_up<const N: usize>(
     outcome
 }
 
-/// The holding torque of the stand an arm without brakes is commissioned
-/// on, N·m (N): twice the largest joint torque limit (1000 without one), so
-/// that it holds whatever the drives can do.
+/// The holding torque of the stand the arm is commissioned on, N·m (N):
+/// twice the largest joint torque limit (1000 without one), so that it
+/// holds whatever the drives can do.
 fn stand_holding_torque<const N: usize>(spec: &RobotSpec<f64, N>) -> f64 {
     let largest = spec
         .joints
