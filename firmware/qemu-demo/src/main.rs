@@ -253,12 +253,21 @@ fn planar_2r_demo() -> Option<Run> {
         hprintln!("{}: controller configuration refused", NAME);
         return None;
     };
-    // Arming needs a good reading: one disarmed step first.
-    cp::gb_cp_step_2r(&mut ctl, &mut sensors, &mut drivers, 0);
-    if ctl.arm().is_err() {
+    // Power-up as on a board: each joint's polarity check (the plant
+    // moves under the test torques), then the first arm.
+    let Some(_) = rig::power_up(
+        &mut ctl,
+        &mut sensors,
+        &mut drivers,
+        &mut plant,
+        &motors,
+        &wires,
+        PERIOD,
+        SUBSTEPS,
+    ) else {
         hprintln!("{}: arm refused", NAME);
         return None;
-    }
+    };
     let move_steps = libm::roundf(f(mv.duration) / PERIOD) as u32;
     let steps = 1 + move_steps + SETTLE_STEPS;
     let mut meter = StepMeter::new();
@@ -404,7 +413,21 @@ fn puma560_demo() -> Option<Run> {
         && cp::gb_cp_reset_6r(&mut ctl).is_ok()
         && cp::gb_cp_stream_setpoint_6r(&mut ctl, gearbot_fw::trajectory::Reference::hold(q0))
             .is_err();
-    if !idle || ctl.arm().is_err() {
+    // Power-up as on a board: each joint's polarity check (the plant
+    // moves under the test torques), then the first arm.
+    let armed = idle
+        && rig::power_up(
+            &mut ctl,
+            &mut sensors,
+            &mut drivers,
+            &mut plant,
+            &motors,
+            &wires,
+            PERIOD,
+            SUBSTEPS,
+        )
+        .is_some();
+    if !armed {
         hprintln!("{}: arm refused", NAME);
         return None;
     }

@@ -2,7 +2,7 @@
 //! `f32` forward dynamics. It stands in for the motors and the mechanics;
 //! the firmware sees it only through its sensor and actuator traits.
 
-use gearbot_core::algorithm::forward_dynamics;
+use gearbot_core::algorithm::{forward_dynamics, gravity_torques};
 use gearbot_core::{CoulombModel, Data, Model};
 
 /// Plant state and workspace.
@@ -56,6 +56,28 @@ impl<const N: usize> Plant<N> {
                     }
                 }
                 Err(_) => self.failed = true,
+            }
+        }
+    }
+
+    /// [`advance`](Self::advance) by `dt` in one step, with every `held`
+    /// joint held still as by a sticking brake: it gets its gravity torque
+    /// (what the brake supplies at rest, so it does not push the free
+    /// joints through the mass matrix's coupling) and is put back after.
+    pub fn advance_held(&mut self, tau: &[f32; N], dt: f32, held: &[bool; N]) {
+        let g = *gravity_torques(&self.model, &mut self.data, &self.q);
+        let mut t = *tau;
+        for ((t, g), h) in t.iter_mut().zip(g.iter()).zip(held.iter()) {
+            if *h {
+                *t = *g;
+            }
+        }
+        let (q, qd) = (self.q, self.qd);
+        self.advance(&t, dt, 1);
+        for (j, h) in held.iter().enumerate() {
+            if *h {
+                self.q[j] = q[j];
+                self.qd[j] = qd[j] * 0.0;
             }
         }
     }

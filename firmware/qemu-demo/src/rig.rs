@@ -10,16 +10,21 @@
 //! minus back-EMF), so the firmware runs exactly the code it runs on a
 //! board.
 
+use crate::plant::Plant;
 use core::cell::Cell;
 use core::convert::Infallible;
 use core::f32::consts::TAU;
 use embedded_hal::digital::{ErrorType as PinErrorType, OutputPin};
 use embedded_hal::pwm::{ErrorType as PwmErrorType, SetDutyCycle};
 use embedded_hal::spi::{ErrorType as SpiErrorType, Operation, SpiDevice};
+use gearbot_fw::control::{PowerUp, Stage};
 use gearbot_fw::drivers::as5047p::{self, As5047p, COUNTS_PER_REV};
 use gearbot_fw::drivers::{MotorConfig, MotorDriver, QuadratureEncoder};
-use gearbot_fw::hal::{Counter, JointSensor, JointState, SensorError, SensorErrorKind};
+use gearbot_fw::hal::{
+    Counter, JointActuator, JointSensor, JointState, SensorError, SensorErrorKind,
+};
 use gearbot_fw::sensing::{JointEncoder, JointEncoderConfig, ObserverConfig, SpeedOutput};
+use gearbot_fw::Controller;
 
 /// Quadrature encoder lines per motor turn (×4 counts).
 pub const QUADRATURE_LINES: u32 = 1000;
@@ -333,4 +338,41 @@ impl<const N: usize> Motors<N> {
             wires.motor_angle[j].set(q[j] * self.config[j].gear_ratio);
         }
     }
+}
+
+/// The longest power-up the demos allow, periods (commissioning takes
+/// about 0.25 s per joint of the planar arm, 1 s for the PUMA's six).
+pub const MAX_POWER_UP_STEPS: u32 = 10_000;
+
+/// Power-up as a board runs it ([`PowerUp`]): every joint's commissioning
+/// check with the plant running (`substeps` plant steps per `period`; a
+/// disabled joint is held as a brake would hold it, the mock drives having
+/// no brake pin), then the first arm. Returns the periods it took, or
+/// `None` if the firmware refused to arm.
+#[allow(clippy::too_many_arguments)]
+pub fn power_up<const N: usize, S: JointSensor, A: JointActuator>(
+    ctl: &mut Controller<N>,
+    sensors: &mut [S; N],
+    drivers: &mut [A; N],
+    plant: &mut Plant<N>,
+    motors: &Motors<N>,
+    wires: &Wires<N>,
+    period: f32,
+    substeps: u32,
+) -> Option<u32> {
+    let mut p = PowerUp::new(ctl).ok()?;
+    for k in 1..=MAX_POWER_UP_STEPS {
+        match p.step(ctl, sensors, drivers, None) {
+            Stage::Armed => return Some(k),
+            Stage::Refused(_) => return None,
+            Stage::Commissioning(_) | Stage::Arming => {}
+        }
+        let held: [bool; N] = core::array::from_fn(|j| !wires.enabled[j].get());
+        for _ in 0..substeps {
+            let tau = motors.joint_torques(wires, &plant.qd);
+            plant.advance_held(&tau, period / substeps as f32, &held);
+        }
+        motors.set_shafts(wires, &plant.q);
+    }
+    None
 }

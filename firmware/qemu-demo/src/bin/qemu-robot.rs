@@ -230,9 +230,20 @@ fn run() -> Option<bool> {
         hprintln!("robot: controller configuration refused");
         return None;
     };
-    // Arming needs a good reading: one disarmed step first.
-    ctl.step(&mut sensors, &mut drivers, 0);
-    if ctl.arm().is_err() {
+    // Power-up as on a board: each joint's polarity check (the plant
+    // moves under the test torques), then the first arm.
+    if rig::power_up(
+        &mut ctl,
+        &mut sensors,
+        &mut drivers,
+        &mut plant,
+        &motors,
+        &wires,
+        PERIOD,
+        SUBSTEPS,
+    )
+    .is_none()
+    {
         hprintln!("robot: arm refused");
         return None;
     }
