@@ -6,8 +6,8 @@ mod modes;
 mod stop;
 
 pub use commissioning::{
-    Commissioned, Commissioning, CommissioningConfig, CommissioningError, Polarity, PolarityCheck,
-    PowerUp, Progress, Refusal, Stage, POWER_UP_SETTLE,
+    dry_friction_bound, Commissioned, Commissioning, CommissioningConfig, CommissioningError,
+    Polarity, PolarityCheck, PowerUp, Progress, Refusal, Stage, POWER_UP_SETTLE,
 };
 pub use controller::{
     CommandError, ConfigError, Controller, ControllerConfig, MoveError, SafetyState, StepStatus,
