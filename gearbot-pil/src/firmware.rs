@@ -13,6 +13,9 @@ use embedded_hal::pwm::SetDutyCycle;
 use embedded_hal::spi::SpiDevice;
 use gearbot_core::{CoulombModel, Model};
 use gearbot_fw::control::{ComputedTorqueGains, ConfigError, PdGains};
+/// Power-up (commissioning, then arming) as every board runs it; host-sim
+/// and the processor-in-the-loop image run it too.
+pub use gearbot_fw::control::{PowerUp, Refusal, Stage};
 use gearbot_fw::drivers::{
     As5047p, As5047pError, Braked, FaultInput, Level, MotorConfig, MotorConfigError, MotorDriver,
     MotorElectrical, QuadratureEncoder, QuadratureError,
@@ -329,23 +332,6 @@ pub const FAULT_KINDS: [FaultKind; 12] = [
     FaultKind::Undervoltage,
     FaultKind::Overvoltage,
 ];
-
-/// Arms the controller as a board does at power-up: one disarmed step with
-/// the supply reading `supply` (V) so every joint has a reading (the drives
-/// stay off, the brakes hold), then [`Controller::arm`].
-///
-/// # Errors
-/// The controller's refusal (no reading, an unhomed sensor, a fault).
-pub fn arm<const N: usize, S: JointSensor, A: JointActuator>(
-    ctrl: &mut Controller<N>,
-    sensors: &mut [S; N],
-    drives: &mut [A; N],
-    supply: f32,
-) -> Result<(), gearbot_fw::control::CommandError> {
-    ctrl.set_supply_voltage(supply);
-    ctrl.step(sensors, drives, 1);
-    ctrl.arm()
-}
 
 /// Every sensor error kind, in discriminant order.
 pub const SENSOR_ERRORS: [SensorErrorKind; 6] = [

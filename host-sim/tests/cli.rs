@@ -302,13 +302,18 @@ fn bad_scenarios_are_rejected_with_their_line() {
 fn online_estimator_is_in_process_only_and_checked() {
     let file = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/online_payload.toml");
     let e = cli(&["run", file, "--pil"]).unwrap_err().to_string();
-    assert!(e.contains("[control.online]") && e.contains("in-process"), "{e}");
+    assert!(
+        e.contains("[control.online]") && e.contains("in-process"),
+        "{e}"
+    );
     let text = std::fs::read_to_string(file)
         .unwrap()
         .replace("max_coulomb = 10.0", "max_coulomb = 10.0\nforgetting = 1.5");
     let dir = temp_dir("online_bad");
     let bad = dir.join("bad.toml");
     std::fs::write(&bad, text).unwrap();
-    let e = cli(&["run", bad.to_str().unwrap()]).unwrap_err().to_string();
+    let e = cli(&["run", bad.to_str().unwrap()])
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("forgetting"), "{e}");
 }

@@ -10,7 +10,7 @@
 
 use cortex_m::peripheral::syst::SystClkSource;
 use cortex_m::peripheral::SYST;
-use gearbot_fw::control::{Stage, StepProbe};
+use gearbot_fw::control::{StepStage, StepProbe};
 
 /// Instructions per SysTick tick (1 ns per instruction, 25 MHz core clock).
 pub const INSTRUCTIONS_PER_TICK: u64 = 40;
@@ -60,7 +60,7 @@ pub fn per_call<F: FnMut(u32)>(reps: u32, mut f: F) -> u32 {
     ((instr + u64::from(reps) / 2) / u64::from(reps)) as u32
 }
 
-/// Instructions per [`Stage`] of the control step, summed over the steps of
+/// Instructions per [`StepStage`] of the control step, summed over the steps of
 /// a closed-loop run: a [`StepProbe`] that reads SysTick at every stage
 /// boundary. Each reading is ±1 tick (40 instructions), but the phase of
 /// the boundaries against the ticks varies from step to step, so the mean
@@ -68,7 +68,7 @@ pub fn per_call<F: FnMut(u32)>(reps: u32, mut f: F) -> u32 {
 /// empty step, [`StageMeter::calibrate`]) are subtracted.
 pub struct StageMeter {
     last: u32,
-    ticks: [u64; Stage::COUNT],
+    ticks: [u64; StepStage::COUNT],
     steps: u64,
     /// Probe instructions per stage boundary ×1000 (from `calibrate`).
     overhead_milli: u64,
@@ -79,12 +79,12 @@ impl StageMeter {
     pub fn new() -> Self {
         let mut m = Self {
             last: 0,
-            ticks: [0; Stage::COUNT],
+            ticks: [0; StepStage::COUNT],
             steps: 0,
             overhead_milli: 0,
         };
         m.overhead_milli = m.calibrate();
-        m.ticks = [0; Stage::COUNT];
+        m.ticks = [0; StepStage::COUNT];
         m.steps = 0;
         m
     }
@@ -95,12 +95,12 @@ impl StageMeter {
         const REPS: u64 = 256;
         for _ in 0..REPS {
             self.begin();
-            for s in Stage::ALL {
+            for s in StepStage::ALL {
                 self.stage_done(core::hint::black_box(s));
             }
         }
         let total: u64 = self.ticks.iter().sum();
-        total * INSTRUCTIONS_PER_TICK * 1000 / (REPS * Stage::COUNT as u64)
+        total * INSTRUCTIONS_PER_TICK * 1000 / (REPS * StepStage::COUNT as u64)
     }
 
     /// Call right before each step.
@@ -111,7 +111,7 @@ impl StageMeter {
     }
 
     /// Mean instructions of `stage` per step.
-    pub fn mean(&self, stage: Stage) -> u32 {
+    pub fn mean(&self, stage: StepStage) -> u32 {
         let t = self.ticks.get(stage as usize).copied().unwrap_or(0);
         let milli = (t * INSTRUCTIONS_PER_TICK * 1000 / self.steps.max(1))
             .saturating_sub(self.overhead_milli);
@@ -127,7 +127,7 @@ impl Default for StageMeter {
 
 impl StepProbe for StageMeter {
     #[inline(always)]
-    fn stage_done(&mut self, stage: Stage) {
+    fn stage_done(&mut self, stage: StepStage) {
         let now = SYST::get_current();
         if let Some(t) = self.ticks.get_mut(stage as usize) {
             *t += u64::from(self.last.wrapping_sub(now) & MASK);

@@ -27,7 +27,7 @@ use gearbot_core::algorithm::tip_position;
 use gearbot_core::spatial::Vec3;
 use gearbot_core::{presets, Data, Model};
 use gearbot_fw::control::{
-    OnlineConfig, OnlineEstimator, OnlineStatus, ParameterScale, Stage,
+    OnlineConfig, OnlineEstimator, OnlineStatus, ParameterScale, StepStage,
 };
 use gearbot_fw::drivers::{MotorConfig, MotorElectrical};
 use gearbot_fw::hal::Counter;
@@ -278,12 +278,21 @@ fn planar_2r_demo(mut probe: Option<&mut StageMeter>) -> Option<Run> {
         say!(loud, "{}: controller configuration refused", NAME);
         return None;
     };
-    // Arming needs a good reading: one disarmed step first.
-    cp::gb_cp_step_2r(&mut ctl, &mut sensors, &mut drivers, 0);
-    if ctl.arm().is_err() {
+    // Power-up as on a board: each joint's polarity check (the plant
+    // moves under the test torques), then the first arm.
+    let Some(_) = rig::power_up(
+        &mut ctl,
+        &mut sensors,
+        &mut drivers,
+        &mut plant,
+        &motors,
+        &wires,
+        PERIOD,
+        SUBSTEPS,
+    ) else {
         say!(loud, "{}: arm refused", NAME);
         return None;
-    }
+    };
     let move_steps = libm::roundf(f(mv.duration) / PERIOD) as u32;
     let steps = 1 + move_steps + SETTLE_STEPS;
     let mut meter = StepMeter::new();
@@ -448,7 +457,21 @@ fn puma560_demo(mut probe: Option<&mut StageMeter>) -> Option<Run> {
         && cp::gb_cp_reset_6r(&mut ctl).is_ok()
         && cp::gb_cp_stream_setpoint_6r(&mut ctl, gearbot_fw::trajectory::Reference::hold(q0))
             .is_err();
-    if !idle || ctl.arm().is_err() {
+    // Power-up as on a board: each joint's polarity check (the plant
+    // moves under the test torques), then the first arm.
+    let armed = idle
+        && rig::power_up(
+            &mut ctl,
+            &mut sensors,
+            &mut drivers,
+            &mut plant,
+            &motors,
+            &wires,
+            PERIOD,
+            SUBSTEPS,
+        )
+        .is_some();
+    if !armed {
         say!(loud, "{}: arm refused", NAME);
         return None;
     }
@@ -579,7 +602,7 @@ fn probed_step_6r(
 fn stage_counts(s2: &StageMeter, s6: &StageMeter) {
     for (preset, s) in [("planar_2r", s2), ("puma560", s6)] {
         let mut sum = 0;
-        for stage in Stage::ALL {
+        for stage in StepStage::ALL {
             let n = s.mean(stage);
             sum += n;
             hprintln!("@icount {} {} stage_{} {}", TRIG, preset, stage.name(), n);

@@ -1,7 +1,8 @@
 //! The joint controller: one [`Controller::step`] per control period.
 
+use super::commissioning::Commissioned;
 use super::modes::ControlMode;
-use super::probe::{NoProbe, Stage, StepProbe};
+use super::probe::{NoProbe, StepProbe, StepStage};
 use super::stop::StopRamp;
 use crate::hal::{JointState, SensorErrorKind};
 use crate::joints::{JointActuators, JointSensors, SensorReading};
@@ -109,6 +110,10 @@ pub enum ConfigError {
     Supervisor(SupervisorConfigError),
     /// A model observer field.
     Observer(ModelObserverConfigError),
+    /// The control timer's period (from its clock tree, see
+    /// [`Controller::new_for_timer`]) differs from `period` by more than
+    /// [`TIMER_PERIOD_TOLERANCE`].
+    TimerPeriod,
 }
 
 impl core::fmt::Display for ConfigError {
@@ -124,6 +129,9 @@ impl core::fmt::Display for ConfigError {
                 "invalid controller configuration: the friction velocity scale must be finite and > 0",
             ),
             ConfigError::Supervisor(e) => write!(f, "invalid controller configuration: {e}"),
+            ConfigError::TimerPeriod => f.write_str(
+                "invalid controller configuration: the control timer's period differs from `period` by more than 0.1 %",
+            ),
             ConfigError::Observer(e) => match e {
                 ModelObserverConfigError::Bandwidth { joint } => write!(
                     f,
@@ -139,6 +147,12 @@ impl core::fmt::Display for ConfigError {
     }
 }
 impl core::error::Error for ConfigError {}
+
+/// How far the control timer's real period may differ from
+/// [`ControllerConfig::period`], relative (0.1 %): the observers and the
+/// trajectory integrate with `period`, so a timer off by this fraction
+/// scales every estimated speed by as much.
+pub const TIMER_PERIOD_TOLERANCE: f32 = 1e-3;
 
 /// The controller's safety state.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -173,6 +187,10 @@ pub enum CommandError {
     /// This joint's sensor is not homed (never zeroed, or a gap in its
     /// readings may have lost a turn): home it first.
     Unhomed(u8),
+    /// This joint's wiring polarity has not been checked: run
+    /// [`Commissioning`](crate::control::Commissioning), or restore its
+    /// [`Commissioned`] proof from stored settings.
+    NotCommissioned(u8),
 }
 
 /// Why a move or set-point was refused (nothing is queued or changed).
@@ -308,6 +326,8 @@ pub struct Controller<
     last_read: [f32; N],
     /// The model observers (with [`StateEstimator::Model`]).
     observer: Option<ModelObservers<N>>,
+    /// Each joint's wiring polarity is checked ([`Commissioned`]).
+    commissioned: [bool; N],
 }
 
 impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
@@ -384,6 +404,7 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
             stale_reads,
             last_read: [f32::NAN; N],
             observer,
+            commissioned: [false; N],
         })
     }
 
@@ -418,16 +439,60 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
         ]
     }
 
+    /// [`new`](Self::new), after checking the control timer's real period
+    /// `timer_period` (s: what its clock tree, prescaler and reload values
+    /// give, not the rate asked for) against `config.period`.
+    ///
+    /// # Errors
+    /// [`ConfigError::TimerPeriod`] when they differ by more than
+    /// [`TIMER_PERIOD_TOLERANCE`] (relative) or `timer_period` is not
+    /// finite; otherwise as [`new`](Self::new).
+    pub fn new_for_timer(
+        config: ControllerConfig<N>,
+        timer_period: f32,
+    ) -> Result<Self, ConfigError> {
+        let period = config.period;
+        if !((timer_period - period).abs() <= TIMER_PERIOD_TOLERANCE * period) {
+            return Err(ConfigError::TimerPeriod);
+        }
+        Self::new(config)
+    }
+
+    /// Records `proof` that its joint's wiring polarity was checked (a
+    /// proof for a joint outside `0..N` is ignored). Kept across
+    /// [`reset`](Self::reset): a fault does not rewire the arm.
+    pub fn set_commissioned(&mut self, proof: Commissioned) {
+        if let Some(c) = self.commissioned.get_mut(usize::from(proof.joint())) {
+            *c = true;
+        }
+    }
+
+    /// Which joints hold a [`Commissioned`] proof.
+    pub fn commissioned(&self) -> &[bool; N] {
+        &self.commissioned
+    }
+
+    /// The joint torques that hold the arm still at `q` against gravity,
+    /// N·m (N), for the commissioning check.
+    pub(crate) fn holding_torques(&mut self, q: &[f32; N]) -> [f32; N] {
+        *gravity_torques(&self.model, &mut self.data, q)
+    }
+
     /// Starts tracking: the next step holds the measured position, then plays
     /// queued moves. Needs a good reading of every joint in the last step
-    /// (step once while disarmed first) and every sensor homed. The brakes
+    /// (step once while disarmed first), every sensor homed and every joint
+    /// commissioned ([`set_commissioned`](Self::set_commissioned)). The brakes
     /// are released after the first step that holds.
     ///
     /// # Errors
     /// [`CommandError::Faulted`] with latched faults, [`CommandError::Running`]
     /// or [`CommandError::Stopping`] when not disarmed,
-    /// [`CommandError::NoReading`], [`CommandError::Unhomed`].
+    /// [`CommandError::NoReading`], [`CommandError::Unhomed`],
+    /// [`CommandError::NotCommissioned`].
     pub fn arm(&mut self) -> Result<(), CommandError> {
+        if let Some(j) = self.commissioned.iter().position(|ok| !ok) {
+            return Err(CommandError::NotCommissioned(j as u8));
+        }
         if let Some(j) = self.sensor_ok.iter().position(|ok| !ok) {
             return Err(CommandError::NoReading(j as u8));
         }
@@ -700,7 +765,7 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
     /// 2 071 instructions, of which 440 are inverse dynamics; PUMA 560
     /// 7 273, of which 2 650 are inverse dynamics, 2 124 the six AS5047P
     /// reads (1 008 of them mock SPI) and 840 the six motor commands. The
-    /// split by [`Stage`] is [`step_with_probe`](Self::step_with_probe)'s
+    /// split by [`StepStage`] is [`step_with_probe`](Self::step_with_probe)'s
     /// (`stage_*` in `ci/expected/qemu-icount.txt`, which holds the
     /// current figures).
     #[inline]
@@ -717,7 +782,7 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
         self.step_with_probe(sensors, actuators, elapsed_ticks, &mut NoProbe)
     }
 
-    /// [`step`](Self::step), telling `probe` when each [`Stage`] ends (for
+    /// [`step`](Self::step), telling `probe` when each [`StepStage`] ends (for
     /// profiling: a probe that reads a cycle counter splits the step's cost
     /// by stage). With [`NoProbe`] it is `step`.
     pub fn step_with_probe<S, A, P>(
@@ -810,7 +875,7 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
         self.step_count = self.step_count.wrapping_add(1);
         // 1. Sense; a failed read coasts on the last estimate.
         let sensor_error = self.ingest(read);
-        probe.stage_done(Stage::Sense);
+        probe.stage_done(StepStage::Sense);
         // The supervisor checks the sensors' own readings (a sensor fault
         // must not hide behind the model's estimate); the law uses the
         // estimate.
@@ -823,15 +888,15 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
         }
         let q: [f32; N] = self.measured.map(|m| m.position);
         let qd: [f32; N] = self.measured.map(|m| m.velocity);
-        probe.stage_done(Stage::Estimate);
+        probe.stage_done(StepStage::Estimate);
         // Drive-side inputs: supply voltage and gate-driver faults.
         let supply = self.supply.take();
         let driver_fault = actuators.drive_inputs(supply);
-        probe.stage_done(Stage::DriveInputs);
+        probe.stage_done(StepStage::DriveInputs);
 
         // 2. Reference.
         let (tracking, stop_done) = self.advance_reference(&q);
-        probe.stage_done(Stage::Reference);
+        probe.stage_done(StepStage::Reference);
 
         // 3. Control law.
         let mut tau = [0.0f32; N];
@@ -843,11 +908,11 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
         if tracking {
             self.control_law(&q, &qd, &mut tau, probe);
         }
-        probe.stage_done(Stage::Law);
+        probe.stage_done(StepStage::Law);
         if tracking {
             command_finite = self.clamp_torques(&mut tau, &mut saturated);
         }
-        probe.stage_done(Stage::Clamp);
+        probe.stage_done(StepStage::Clamp);
 
         // 4. Supervise.
         let setpoint_age = match (self.state, self.source) {
@@ -878,7 +943,7 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
             self.state = SafetyState::TorqueOff;
             self.stop = None;
         }
-        probe.stage_done(Stage::Supervise);
+        probe.stage_done(StepStage::Supervise);
 
         Computed {
             step: self.step_count,
@@ -910,7 +975,7 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
             let driven = matches!(self.state, SafetyState::Running | SafetyState::Stopping);
             o.applied(&tau, driven && tracking);
         }
-        probe.stage_done(Stage::Actuate);
+        probe.stage_done(StepStage::Actuate);
 
         let mut error = [0.0f32; N];
         if tracking {
@@ -928,7 +993,7 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
             state: self.state,
             faults,
         });
-        probe.stage_done(Stage::Telemetry);
+        probe.stage_done(StepStage::Telemetry);
         StepStatus {
             state: self.state,
             tripped,
@@ -1195,22 +1260,22 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
                 if let Some(o) = &self.observer {
                     o.compensate(&mut qdd);
                 }
-                probe.stage_done(Stage::Law);
+                probe.stage_done(StepStage::Law);
                 *tau =
                     *inverse_dynamics(&self.model, &mut self.data, &q_dyn, qd, &qdd, self.friction);
-                probe.stage_done(Stage::Dynamics);
+                probe.stage_done(StepStage::Dynamics);
                 if let Some(o) = &mut self.observer {
                     o.commanded(&qdd, tau);
                 }
             }
             ControlMode::GravityPd(g) | ControlMode::Pd(g) => {
-                probe.stage_done(Stage::Law);
+                probe.stage_done(StepStage::Law);
                 let grav = if matches!(self.mode, ControlMode::GravityPd(_)) {
                     *gravity_torques(&self.model, &mut self.data, &q_dyn)
                 } else {
                     [0.0; N]
                 };
-                probe.stage_done(Stage::Dynamics);
+                probe.stage_done(StepStage::Dynamics);
                 for (i, t) in tau.iter_mut().enumerate() {
                     let (Some(rq), Some(rqd), Some(mq), Some(mqd), Some(kp), Some(kd), Some(gg)) = (
                         r.q.get(i),

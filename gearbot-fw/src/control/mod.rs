@@ -8,15 +8,19 @@ mod probe;
 mod rls;
 mod stop;
 
-pub use commissioning::{CommissioningError, Polarity, PolarityCheck};
+pub use commissioning::{
+    dry_friction_bound, Commissioned, Commissioning, CommissioningConfig, CommissioningError,
+    Polarity, PolarityCheck, PowerUp, Progress, Refusal, Stage, POWER_UP_SETTLE,
+};
 pub use controller::{
     CommandError, Computed, ConfigError, Controller, ControllerConfig, MoveError, SafetyState,
     StepStatus, DEFAULT_FRICTION_SPEED_SCALE, DEFAULT_QUEUE, DEFAULT_TELEMETRY,
+    TIMER_PERIOD_TOLERANCE,
 };
 pub use estimator::{
     OnlineConfig, OnlineConfigError, OnlineEstimate, OnlineEstimator, OnlineMode, OnlineStatus,
     ParameterScale,
 };
 pub use modes::{ComputedTorqueGains, ControlMode, PdGains};
-pub use probe::{NoProbe, Stage, StepProbe};
+pub use probe::{NoProbe, StepProbe, StepStage};
 pub use rls::{Rls, RowOutcome};

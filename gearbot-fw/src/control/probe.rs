@@ -1,4 +1,4 @@
-//! Stage boundaries of [`Controller::step`](super::Controller::step), for
+//! StepStage boundaries of [`Controller::step`](super::Controller::step), for
 //! profiling: [`Controller::step_with_probe`](super::Controller::step_with_probe)
 //! calls [`StepProbe::stage_done`] after each stage, so a probe that reads a
 //! cycle counter attributes the step's cost stage by stage (the QEMU demo's
@@ -9,7 +9,7 @@
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 #[repr(u8)]
-pub enum Stage {
+pub enum StepStage {
     /// Every sensor read (the drivers' bus transfers included), the stale
     /// check, coasting on a failed read.
     Sense = 0,
@@ -36,45 +36,45 @@ pub enum Stage {
     Telemetry = 9,
 }
 
-impl Stage {
+impl StepStage {
     /// Number of stages.
     pub const COUNT: usize = 10;
     /// Every stage, in order.
-    pub const ALL: [Stage; Stage::COUNT] = [
-        Stage::Sense,
-        Stage::Estimate,
-        Stage::DriveInputs,
-        Stage::Reference,
-        Stage::Law,
-        Stage::Dynamics,
-        Stage::Clamp,
-        Stage::Supervise,
-        Stage::Actuate,
-        Stage::Telemetry,
+    pub const ALL: [StepStage; StepStage::COUNT] = [
+        StepStage::Sense,
+        StepStage::Estimate,
+        StepStage::DriveInputs,
+        StepStage::Reference,
+        StepStage::Law,
+        StepStage::Dynamics,
+        StepStage::Clamp,
+        StepStage::Supervise,
+        StepStage::Actuate,
+        StepStage::Telemetry,
     ];
     /// A short snake_case name (`sense`, `law`, ...).
     pub const fn name(self) -> &'static str {
         match self {
-            Stage::Sense => "sense",
-            Stage::Estimate => "estimate",
-            Stage::DriveInputs => "drive_inputs",
-            Stage::Reference => "reference",
-            Stage::Law => "law",
-            Stage::Dynamics => "dynamics",
-            Stage::Clamp => "clamp",
-            Stage::Supervise => "supervise",
-            Stage::Actuate => "actuate",
-            Stage::Telemetry => "telemetry",
+            StepStage::Sense => "sense",
+            StepStage::Estimate => "estimate",
+            StepStage::DriveInputs => "drive_inputs",
+            StepStage::Reference => "reference",
+            StepStage::Law => "law",
+            StepStage::Dynamics => "dynamics",
+            StepStage::Clamp => "clamp",
+            StepStage::Supervise => "supervise",
+            StepStage::Actuate => "actuate",
+            StepStage::Telemetry => "telemetry",
         }
     }
 }
 
-/// Told when each [`Stage`] of a step ends (a stage may end more than
-/// once in a step: [`Stage::Law`] is told before and after
-/// [`Stage::Dynamics`]; a probe adds up the time since the last call).
+/// Told when each [`StepStage`] of a step ends (a stage may end more than
+/// once in a step: [`StepStage::Law`] is told before and after
+/// [`StepStage::Dynamics`]; a probe adds up the time since the last call).
 pub trait StepProbe {
     /// `stage` has just ended (the next one starts now).
-    fn stage_done(&mut self, stage: Stage);
+    fn stage_done(&mut self, stage: StepStage);
 }
 
 /// The probe that does nothing.
@@ -83,5 +83,5 @@ pub struct NoProbe;
 
 impl StepProbe for NoProbe {
     #[inline(always)]
-    fn stage_done(&mut self, _stage: Stage) {}
+    fn stage_done(&mut self, _stage: StepStage) {}
 }
