@@ -184,7 +184,7 @@ fn run<S: JointSensors<2>, A: JointActuators<2>>(
     drives: &mut A,
     call: Call,
 ) -> Vec<StepStatus<2>> {
-    let mut ctl: Controller<2> = Controller::new(config()).unwrap();
+    let mut ctl: Controller<2> = commissioned(Controller::new(config()).unwrap());
     let step = |ctl: &mut Controller<2>, sensors: &mut S, drives: &mut A| {
         let status = match call {
             Call::Step => ctl.step(sensors, drives, 0),
@@ -417,7 +417,7 @@ fn a_computed_step_from_an_earlier_compute_is_refused() {
     let p = Rc::new(RefCell::new(Plant::new()));
     let mut s = (abs(&p, 0), quad(&p, 1));
     let mut d = (SimDrive(p.clone(), 0), braked(&p, 1));
-    let mut ctl: Controller<2> = Controller::new(config()).unwrap();
+    let mut ctl: Controller<2> = commissioned(Controller::new(config()).unwrap());
     ctl.step(&mut s, &mut d, 0);
     ctl.arm().unwrap();
     let readings = ctl.sense(&mut s);
@@ -437,7 +437,7 @@ fn compute_takes_readings_built_by_hand() {
     // coasts and counts toward the sensor fault like one from `step`.
     let p = Rc::new(RefCell::new(Plant::new()));
     let mut d = (SimDrive(p.clone(), 0), braked(&p, 1));
-    let mut ctl: Controller<2> = Controller::new(config()).unwrap();
+    let mut ctl: Controller<2> = commissioned(Controller::new(config()).unwrap());
     let good = SensorReading {
         state: Ok(JointState {
             position: 0.1,
@@ -534,4 +534,13 @@ fn either_forwards_pwm_and_pin_provided_methods() {
         calls,
         ["duty", "off", "on", "fraction", "percent", "low", "high", "state"]
     );
+}
+
+/// The controller with every joint's polarity taken as checked (these tests
+/// are not about commissioning; `tests/safety.rs` is).
+fn commissioned<const N: usize>(mut ctl: Controller<N>) -> Controller<N> {
+    for j in 0..N {
+        ctl.set_commissioned(gearbot_fw::control::Commissioned::restored(j as u8));
+    }
+    ctl
 }

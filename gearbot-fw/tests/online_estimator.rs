@@ -336,6 +336,10 @@ fn run(mode: Option<OnlineMode>, seconds: f64, moving: bool, nan_from: Option<us
         30.0,
     ))
     .unwrap();
+    // Not a commissioning test (tests/safety.rs is): polarity taken as checked.
+    for j in 0..2 {
+        ctrl.set_commissioned(gearbot_fw::control::Commissioned::restored(j));
+    }
     ctrl.step(&mut sensors, &mut drives, 0);
     ctrl.arm().unwrap();
     let mut est = mode.map(|m| {
