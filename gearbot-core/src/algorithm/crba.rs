@@ -1,7 +1,7 @@
 //! Composite-rigid-body mass matrix with rotor off-diagonal terms.
 
 use super::place_joints_factored;
-use crate::model::JointKind;
+use crate::model::{JointKind, RigidInertia, Spin};
 use crate::spatial::Vec3;
 use crate::{Data, Model, Real};
 
@@ -45,49 +45,142 @@ pub fn crba<'d, T: Real, const N: usize>(
     q: &[T; N],
 ) -> &'d [[T; N]; N] {
     place_joints_factored(model, data, q);
-    for i in (0..N).rev() {
-        let mut c = model.bodies[i].inertia;
-        if i + 1 < N {
-            c += data.composite[i + 1].in_parent_frame(&data.joint_rot[i + 1], data.pos[i + 1]);
-        }
+    crba_placed(model, data);
+    &data.mass_matrix
+}
+
+/// [`crba`] from the joint placements already in `data` (forward dynamics
+/// places the joints once for all its passes).
+#[inline]
+pub(crate) fn crba_placed<T: Real, const N: usize>(model: &Model<T, N>, data: &mut Data<T, N>) {
+    let Some(base) = composite_inertias(model, data) else {
+        return;
+    };
+    // Outermost column first: a spin group carried outboard of its joint adds
+    // to entries of columns further out, which must be written by then.
+    for j in (1..N).rev() {
+        let c = data.composite[j];
+        column(model, data, j, &c);
+    }
+    column(model, data, 0, &base);
+}
+
+/// `I^c_i = I_i + Σ children`, outermost first, into `data.composite[1..]`;
+/// returns body 0's, which is not carried anywhere: only its `zz`
+/// (revolute) or mass (prismatic) enters `M_00`, and once inlined the
+/// compiler computes only that. `None` for a model without joints.
+#[inline(always)]
+fn composite_inertias<T: Real, const N: usize>(
+    model: &Model<T, N>,
+    data: &mut Data<T, N>,
+) -> Option<RigidInertia<T>> {
+    let mut c = model.bodies.last()?.inertia;
+    for i in (1..N).rev() {
         data.composite[i] = c;
+        c = model.bodies[i - 1].inertia + c.in_parent_frame(&data.joint_rot[i], data.pos[i]);
     }
-    let z = Vec3::unit_z();
-    for j in 0..N {
-        let c = &data.composite[j];
-        let (mut f, mut n) = match model.bodies[j].kind {
-            JointKind::Revolute => (z.cross(c.h), c.i_o.mul_vec(z)),
-            JointKind::Prismatic => (z.scale(c.mass), c.h.cross(z)),
-        };
-        data.mass_matrix[j][j] = motion_component(model.bodies[j].kind, f, n);
-        for l in (0..j).rev() {
-            let r = &data.joint_rot[l + 1];
-            f = r.mul(f);
-            n = r.mul(n) + data.pos[l + 1].cross(f);
-            let m = motion_component(model.bodies[l].kind, f, n);
-            data.mass_matrix[l][j] = m;
-            data.mass_matrix[j][l] = m;
+    Some(c)
+}
+
+/// Column `j` (and row `j`) of `M`, at and inboard of the diagonal: the
+/// force `I^c_j S_j` carried to every ancestor `l`, `M_lj = S_lᵀ f`. The
+/// spin groups of joint `j` with a carrier `c ≤ j` ride along as pure moments
+/// `h1 a` added where the sweep reaches frame `c`: their off-diagonal terms
+/// `h1 (a · z_l)`, `l ≤ c`, then cost no rotation of their own.
+#[inline(always)]
+fn column<T: Real, const N: usize>(
+    model: &Model<T, N>,
+    data: &mut Data<T, N>,
+    j: usize,
+    c: &RigidInertia<T>,
+) {
+    let kind = model.bodies[j].kind;
+    // `S_j = z`: `f = z × h, n = I_o z` (revolute) or `f = m z, n = h × z`.
+    let (mut f, mut n) = match kind {
+        JointKind::Revolute => (
+            Vec3::new(-c.h.y, c.h.x, T::ZERO),
+            Vec3::new(c.i_o.xz, c.i_o.yz, c.i_o.zz),
+        ),
+        JointKind::Prismatic => (
+            Vec3::new(T::ZERO, T::ZERO, c.mass),
+            Vec3::new(c.h.y, -c.h.x, T::ZERO),
+        ),
+    };
+    let spins = model.spins(j);
+    let mut diagonal = T::ZERO;
+    // The outermost carrier inboard of joint j, and whether any is outboard.
+    let (mut next, mut outboard) = (None, false);
+    for s in spins {
+        diagonal += s.h2;
+        match s.carrier {
+            // `T_r ⊃ h1 (a · z_j) qd_j²`: twice `h1 a_z` on the diagonal,
+            // once through `n` and once here.
+            Some(c) if c == j => {
+                n += s.axis.scale(s.h1);
+                if kind == JointKind::Revolute {
+                    diagonal += s.h1 * s.axis.z;
+                }
+            }
+            Some(c) if c < j => next = next.max(Some(c)),
+            Some(_) => outboard = true,
+            None => {}
         }
     }
-    for j in 0..N {
-        for s in model.spins(j) {
-            data.mass_matrix[j][j] += s.h2;
-            let Some(c) = s.carrier.filter(|&c| c < N) else {
-                continue;
-            };
-            let mut a = s.axis;
-            // Every joint at or inboard of the carrier, outermost first.
-            for l in (0..N).rev().filter(|&l| l <= c) {
-                if model.bodies[l].kind == JointKind::Revolute {
-                    let v = s.h1 * a.z;
-                    data.mass_matrix[j][l] += v;
-                    data.mass_matrix[l][j] += v;
-                }
+    data.mass_matrix[j][j] = diagonal + motion_component(kind, f, n);
+    for l in (0..j).rev() {
+        let r = &data.joint_rot[l + 1];
+        let (rf, rn) = r.mul_pair(f, n);
+        f = rf;
+        n = rn + data.pos[l + 1].cross(rf);
+        if next == Some(l) {
+            for s in spins.iter().filter(|s| s.carrier == Some(l)) {
+                n += s.axis.scale(s.h1);
+            }
+            next = next_carrier(spins, l);
+        }
+        let m = motion_component(model.bodies[l].kind, f, n);
+        data.mass_matrix[l][j] = m;
+        data.mass_matrix[j][l] = m;
+    }
+    if outboard {
+        outboard_rotor_terms(model, data, j);
+    }
+}
+
+/// The outermost carrier among `spins` strictly inboard of frame `l`.
+#[inline]
+fn next_carrier<T>(spins: &[Spin<T>], l: usize) -> Option<usize> {
+    spins
+        .iter()
+        .filter_map(|s| s.carrier.filter(|&c| c < l))
+        .max()
+}
+
+/// Spin groups of joint `j` carried by a link `c` outboard of joint `j`
+/// (rare: a drive on a distal link): `M_jl = M_lj += h1 (a · z_l)` for every
+/// revolute `l ≤ c`, the axis carried inboard one joint at a time.
+#[cold]
+fn outboard_rotor_terms<T: Real, const N: usize>(
+    model: &Model<T, N>,
+    data: &mut Data<T, N>,
+    j: usize,
+) {
+    for s in model.spins(j) {
+        let Some(c) = s.carrier.filter(|&c| c > j && c < N) else {
+            continue;
+        };
+        let mut a = s.axis;
+        for l in (0..=c).rev() {
+            if model.bodies[l].kind == JointKind::Revolute {
+                let v = s.h1 * a.z;
+                data.mass_matrix[j][l] += v;
+                data.mass_matrix[l][j] += v;
+            }
+            if l > 0 {
                 a = data.joint_rot[l].mul(a);
             }
         }
     }
-    &data.mass_matrix
 }
 
 #[inline]

@@ -1,6 +1,8 @@
 //! Forward dynamics.
 
-use super::rnea::{add_friction, rnea};
+use super::crba::crba_placed;
+use super::place_joints_factored;
+use super::rnea::{add_friction, rnea_with_gravity_placed};
 use crate::friction::CoulombModel;
 use crate::{Data, Model, Real};
 use core::fmt;
@@ -90,7 +92,10 @@ pub fn forward_dynamics<'d, T: Real, const N: usize>(
     {
         return Err(DynamicsError::NonFiniteInput { joint });
     }
-    super::crba(model, data, q);
+    // The joint placements are computed once here and shared by the mass
+    // matrix and every Newton–Euler pass below.
+    place_joints_factored(model, data, q);
+    crba_placed(model, data);
     data.factor = data.mass_matrix;
     cholesky_in_place(&mut data.factor)
         .map_err(|joint| DynamicsError::SingularMassMatrix { joint })?;
@@ -103,7 +108,7 @@ pub fn forward_dynamics<'d, T: Real, const N: usize>(
     let mut settled = true;
     for pass in 0..passes {
         let previous = qdd;
-        rnea(model, data, q, qd, &qdd);
+        rnea_with_gravity_placed(model, data, q, qd, &qdd, -model.gravity);
         add_friction(model, data, qd, coulomb);
         // The pass at `qdd` returned M qdd + b + τ_f; remove M qdd to keep b + τ_f.
         let m_qdd = mul_lower_cholesky_product(&data.factor, &qdd);

@@ -76,6 +76,36 @@ pub(crate) fn rnea_with_gravity<T: Real, const N: usize>(
         return;
     }
     place_joints_factored(model, data, q);
+    rnea_placed(model, data, qd, qdd, base_acc);
+}
+
+/// [`rnea_with_gravity`] from the joint placements already in `data`, for
+/// forward dynamics, which places the joints once for all its passes.
+/// Planar models take their own path, which places the joints as it goes.
+pub(crate) fn rnea_with_gravity_placed<T: Real, const N: usize>(
+    model: &Model<T, N>,
+    data: &mut Data<T, N>,
+    q: &[T; N],
+    qd: &[T; N],
+    qdd: &[T; N],
+    base_acc: Vec3<T>,
+) {
+    if model.planar {
+        rnea_planar(model, data, q, qd, qdd, base_acc);
+    } else {
+        rnea_placed(model, data, qd, qdd, base_acc);
+    }
+}
+
+/// The general Newton–Euler sweeps over placed joints.
+#[inline(always)]
+fn rnea_placed<T: Real, const N: usize>(
+    model: &Model<T, N>,
+    data: &mut Data<T, N>,
+    qd: &[T; N],
+    qdd: &[T; N],
+    base_acc: Vec3<T>,
+) {
     let z = Vec3::unit_z();
     let mut w_p = Vec3::zero();
     let mut dw_p = Vec3::zero();

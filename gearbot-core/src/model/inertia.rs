@@ -92,12 +92,24 @@ impl<T: Real> RigidInertia<T> {
 
     /// Given the first moment `hr` and inertia `i_rot` already rotated into
     /// frame a, moves the reference point to a's origin (`p` = b's origin in a).
+    ///
+    /// The shift `(2 p·hr + m p·p) E − (p hrᵀ + hr pᵀ) − m p pᵀ` is written
+    /// with `u = hr + (m/2) p` as `2 (p·u) E − (p uᵀ + u pᵀ)`: each diagonal
+    /// entry is twice the other two products `p_k u_k`, each off-diagonal one
+    /// `−(p_i u_j + p_j u_i)` — 19 operations, no additions of zeros.
     #[inline]
     fn shifted(&self, hr: Vec3<T>, i_rot: Sym3<T>, p: Vec3<T>) -> Self {
         let m = self.mass;
-        let shift = Sym3::scalar(T::TWO * p.dot(hr) + m * p.dot(p))
-            - Sym3::sym_outer(p, hr)
-            - Sym3::outer(p).scale(m);
+        let u = hr + p.scale(m * T::HALF);
+        let (xx, yy, zz) = (p.x * u.x, p.y * u.y, p.z * u.z);
+        let shift = Sym3 {
+            xx: T::TWO * (yy + zz),
+            yy: T::TWO * (xx + zz),
+            zz: T::TWO * (xx + yy),
+            xy: -(p.x * u.y + p.y * u.x),
+            xz: -(p.x * u.z + p.z * u.x),
+            yz: -(p.y * u.z + p.z * u.y),
+        };
         Self {
             mass: m,
             h: hr + p.scale(m),

@@ -167,6 +167,23 @@ impl<T: Real> JointRotation<T> {
         self.pre.congruence(&z)
     }
 
+    /// `(R a, R b)` with one dispatch on the constant part: a force and a
+    /// moment carried to the parent frame together.
+    #[inline(always)]
+    pub fn mul_pair(&self, a: Vec3<T>, b: Vec3<T>) -> (Vec3<T>, Vec3<T>) {
+        let (c, s) = (self.c, self.s);
+        let za = Vec3::new(c * a.x - s * a.y, s * a.x + c * a.y, a.z);
+        let zb = Vec3::new(c * b.x - s * b.y, s * b.x + c * b.y, b.z);
+        match self.pre {
+            PreRotation::Identity => (za, zb),
+            PreRotation::XQuarter => (Vec3::new(za.x, -za.z, za.y), Vec3::new(zb.x, -zb.z, zb.y)),
+            PreRotation::XMinusQuarter => {
+                (Vec3::new(za.x, za.z, -za.y), Vec3::new(zb.x, zb.z, -zb.y))
+            }
+            ref pre => (pre.mul(za), pre.mul(zb)),
+        }
+    }
+
     /// `R v = P Rz(φ) v`: joint coordinates to parent coordinates.
     #[inline(always)]
     pub fn mul(&self, v: Vec3<T>) -> Vec3<T> {
