@@ -21,12 +21,15 @@ def sh(cmd):
         return "?"
 
 
-def criterion_medians():
+def criterion_medians(root=root):
+    """Median per iteration (ns) of every benchmark under `root`, divided by
+    the benchmark's element count where it declares a throughput."""
     med = {}
     for bench in root.glob("**/new/benchmark.json"):
         meta = json.loads(bench.read_text())
         est = json.loads((bench.parent / "estimates.json").read_text())
-        med[meta["full_id"]] = est["median"]["point_estimate"]
+        per = (meta.get("throughput") or {}).get("Elements") or 1
+        med[meta["full_id"]] = est["median"]["point_estimate"] / per
     return med
 
 
@@ -145,6 +148,41 @@ for n in (2, 4, 6, 8, 12):
         w(f"| {n} | {a:.0f} | {a / n:.1f} | {b:.0f} | {b / n:.1f} |")
 w()
 w("Linear cost shows as a roughly constant time per joint.")
+downstream = criterion_medians(Path("target/downstream/criterion"))
+denormals = out / "denormals.txt"
+if downstream and denormals.exists():
+    flags = {}
+    for line in denormals.read_text().splitlines():
+        f = line.split()
+        if len(f) == 6 and f[0] == "denormals":
+            flags[(f[1], f[2])] = (int(f[3]), int(f[4]), int(f[5]))
+    w()
+    w("## Host: built as a downstream crate (`bench/downstream`)")
+    w()
+    w("PUMA 560 inverse dynamics (full rotor terms, exact Coulomb friction) from a")
+    w("crate that depends on gearbot-core by path, in its own workspace: cargo's")
+    w("default profiles and no rustflags (`RUSTFLAGS=` overrides any configured), so")
+    w("LLVM's SLP vectorizer packs the f32 3-vectors into SSE registers. gearbot's")
+    w("own workspace no longer turns SLP off: a denormal in an unused lane, which once")
+    w("made f32 3.5× slower, would show here as f32 far slower than f64, and in the")
+    w("last two columns, which count the states whose call raised the SSE sticky")
+    w("flags DE (a denormal operand) or UE (an underflow)")
+    w("(`bench/downstream/examples/denormals.rs`, checked first on a known denormal).")
+    w("States: `benchmark` is the state of the benchmarks above; the others are")
+    w("angles over ±3.1 rad with speeds / accelerations up to 2 rad/s / 4 rad/s²")
+    w("(`moving`), 0.01 (`slow`), 1e-6 (`creeping`) and exactly 0 (`rest`).")
+    w()
+    w("| state set | f32, ns per call | f64, ns per call | f32 ÷ f64 | f32 DE / UE | f64 DE / UE |")
+    w("|---|---:|---:|---:|---:|---:|")
+    for name in ("benchmark", "moving", "slow", "creeping", "rest"):
+        a = downstream.get(f"downstream/puma560/f32/inverse_dynamics/{name}")
+        b = downstream.get(f"downstream/puma560/f64/inverse_dynamics/{name}")
+        if a is None or b is None:
+            continue
+        fl = [flags.get((ty, name)) for ty in ("f32", "f64")]
+        cells = [f"{x[1]} / {x[2]} of {x[0]}" if x else "?" for x in fl]
+        w(f"| {name} | {a:.0f} | {b:.0f} | {a / b:.2f} | {cells[0]} | {cells[1]} |")
+
 icount = out / "icount.txt"
 if icount.exists():
     rows = {}

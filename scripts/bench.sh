@@ -59,6 +59,16 @@ cargo bench -q -p gearbot-bench --benches -- --noplot > "$out/criterion.txt" 2>&
 grep -E "^[a-z_0-9/]+ *time:|^ +time:" "$out/criterion.txt" | head -n 60 || true
 "$harness" 2>/dev/null > "$out/pinocchio-2.txt"
 
+step "PUMA inverse dynamics built as a downstream crate (bench/downstream: default profiles, no rustflags)" "about 4 min the first time, 1 min after; results in $out/downstream.txt"
+# Its own workspace and target directory; `RUSTFLAGS=` (set, empty) makes
+# cargo ignore any rustflags a .cargo/config.toml up the tree would add.
+rm -rf target/downstream/criterion
+(cd bench/downstream && RUSTFLAGS= CARGO_TARGET_DIR=../../target/downstream \
+    cargo bench -q --bench downstream -- --noplot) > "$out/downstream.txt" 2>&1 ||
+    { tail -n 20 "$out/downstream.txt"; echo "bench.sh: downstream bench failed" >&2; exit 1; }
+(cd bench/downstream && RUSTFLAGS= CARGO_TARGET_DIR=../../target/downstream \
+    cargo run -q --release --example denormals) > "$out/denormals.txt"
+
 rm -f "$out/icount.txt" "$out"/size-*.txt
 if [ "$host_only" = 0 ]; then
     step "Cortex-M4F instruction counts, stack, sizes (scripts/target.sh qemu)" "about 2 min to build the images, then seconds"
