@@ -17,9 +17,15 @@ use crate::{Data, Model, Real};
 /// `w_c = Σ_{l ≤ c} s_l qd_l`: `M_jj += h2` and, for every revolute joint
 /// `l` at or inboard of the carrier, `M_jl = M_lj += h1 (a · z_l)` — the
 /// off-diagonal terms `μ_i J_i (z_r · a_i)` of Chen that the "`k² J` on the
-/// diagonal" rule leaves out.
+/// diagonal" rule leaves out. These are sparse in the sweep's own terms:
+/// `h1 a` is a pure moment at the carrier, so it is added to column `j`'s
+/// moment where the sweep reaches frame `c` and rides inboard with it (no
+/// rotation of its own); only a group carried outboard of its joint
+/// (`c > j`, rare) carries its axis separately.
 ///
-/// Cost: O(N²) for the column sweep, O(N) per spin group.
+/// Cost: O(N²) for the column sweep (one rotation pair and one cross product
+/// per entry below the diagonal), O(N) composite steps, O(1) per spin group
+/// carried at or inboard of its joint.
 ///
 /// # Examples
 /// ```
@@ -50,8 +56,9 @@ pub fn crba<'d, T: Real, const N: usize>(
 }
 
 /// [`crba`] from the joint placements already in `data` (forward dynamics
-/// places the joints once for all its passes).
-#[inline]
+/// places the joints once for all its passes). Not inlined: [`crba`] and
+/// forward dynamics share one copy (flash and stack of the firmware).
+#[inline(never)]
 pub(crate) fn crba_placed<T: Real, const N: usize>(model: &Model<T, N>, data: &mut Data<T, N>) {
     let Some(base) = composite_inertias(model, data) else {
         return;
@@ -127,24 +134,46 @@ fn column<T: Real, const N: usize>(
         }
     }
     data.mass_matrix[j][j] = diagonal + motion_component(kind, f, n);
-    for l in (0..j).rev() {
-        let r = &data.joint_rot[l + 1];
-        let (rf, rn) = r.mul_pair(f, n);
-        f = rf;
-        n = rn + data.pos[l + 1].cross(rf);
-        if next == Some(l) {
-            for s in spins.iter().filter(|s| s.carrier == Some(l)) {
-                n += s.axis.scale(s.h1);
-            }
-            next = next_carrier(spins, l);
-        }
+    // The last step, into the base joint's frame, is written out apart: only
+    // one component of its result is used, and the compiler drops the rest.
+    for l in (1..j).rev() {
+        (f, n) = sweep_step(data, spins, &mut next, f, n, l);
         let m = motion_component(model.bodies[l].kind, f, n);
         data.mass_matrix[l][j] = m;
         data.mass_matrix[j][l] = m;
     }
+    if j > 0 {
+        let (f, n) = sweep_step(data, spins, &mut next, f, n, 0);
+        let m = motion_component(model.bodies[0].kind, f, n);
+        data.mass_matrix[0][j] = m;
+        data.mass_matrix[j][0] = m;
+    }
     if outboard {
         outboard_rotor_terms(model, data, j);
     }
+}
+
+/// Carries column force `f` and moment `n` from frame `l + 1` to frame `l`,
+/// adding the moments of the spin groups carried by link `l` (`next` is the
+/// outermost carrier not yet reached).
+#[inline(always)]
+fn sweep_step<T: Real, const N: usize>(
+    data: &Data<T, N>,
+    spins: &[Spin<T>],
+    next: &mut Option<usize>,
+    f: Vec3<T>,
+    n: Vec3<T>,
+    l: usize,
+) -> (Vec3<T>, Vec3<T>) {
+    let (rf, rn) = data.joint_rot[l + 1].mul_pair(f, n);
+    let mut n = rn + data.pos[l + 1].cross(rf);
+    if *next == Some(l) {
+        for s in spins.iter().filter(|s| s.carrier == Some(l)) {
+            n += s.axis.scale(s.h1);
+        }
+        *next = next_carrier(spins, l);
+    }
+    (rf, n)
 }
 
 /// The outermost carrier among `spins` strictly inboard of frame `l`.

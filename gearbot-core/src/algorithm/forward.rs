@@ -58,7 +58,9 @@ impl core::error::Error for DynamicsError {}
 /// at most 12 passes. Each pass shrinks the error by
 /// the friction's sensitivity to `qdd` (`c (d/2) |∂F_l/∂qdd| |M⁻¹|`, well
 /// below 0.1 for real bearings), so a few passes reach working precision.
-/// The solve is an in-place Cholesky factorization: no allocation.
+/// The solve is an in-place Cholesky factorization: no allocation. The
+/// joint placements (one sin/cos per revolute joint) are computed once and
+/// shared by the mass matrix and every Newton–Euler pass.
 ///
 /// # Errors
 /// [`DynamicsError::NonFiniteInput`] for a NaN/∞ input,
