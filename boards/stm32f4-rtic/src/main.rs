@@ -52,35 +52,6 @@ impl embedded_hal::delay::DelayNs for CycleDelay {
     }
 }
 
-/// TIM1 CH1 or CH2 (the HAL's channel type names its channel), so the two
-/// drives are one type. Removed once gearbot-fw takes mixed drivers
-/// (tuple / `Either` joints, issue 16).
-pub enum Pwm {
-    /// Joint 1.
-    Ch1(stm32f4xx_hal::timer::PwmChannel<stm32f4xx_hal::pac::TIM1, 0>),
-    /// Joint 2.
-    Ch2(stm32f4xx_hal::timer::PwmChannel<stm32f4xx_hal::pac::TIM1, 1>),
-}
-
-impl embedded_hal::pwm::ErrorType for Pwm {
-    type Error = core::convert::Infallible;
-}
-
-impl embedded_hal::pwm::SetDutyCycle for Pwm {
-    fn max_duty_cycle(&self) -> u16 {
-        match self {
-            Pwm::Ch1(c) => c.max_duty_cycle(),
-            Pwm::Ch2(c) => c.max_duty_cycle(),
-        }
-    }
-    fn set_duty_cycle(&mut self, duty: u16) -> Result<(), Self::Error> {
-        match self {
-            Pwm::Ch1(c) => c.set_duty_cycle(duty),
-            Pwm::Ch2(c) => c.set_duty_cycle(duty),
-        }
-    }
-}
-
 // lines: setup
 /// Turns TIM1's main output off (its pins go to their idle level) and waits
 /// for the watchdog; at reset the enables and brakes fall to their
@@ -110,23 +81,22 @@ unsafe fn HardFault(_frame: &cortex_m_rt::ExceptionFrame) -> ! {
 
 #[rtic::app(device = stm32f4xx_hal::pac, peripherals = true)]
 mod app {
-    use super::{robot, safe_halt, CycleDelay, Pwm};
+    use super::{robot, safe_halt, CycleDelay};
     use core::mem::MaybeUninit;
     use cortex_m::peripheral::DWT;
     use embedded_hal_bus::spi::AtomicDevice;
     use embedded_hal_bus::util::AtomicCell;
     use gearbot_fw::drivers::as5047p::COUNTS_PER_REV;
-    use gearbot_fw::drivers::DEFAULT_EFFICIENCY_SPEED_SCALE;
-    use gearbot_fw::drivers::{As5047p, Braked, Level, MotorConfig, MotorDriver};
-    use gearbot_fw::sensing::{JointEncoder, JointEncoderConfig, ObserverConfig, SpeedOutput};
+    use gearbot_fw::drivers::{As5047p, Braked, Level, MotorConfig, MotorDriver, MotorElectrical};
+    use gearbot_fw::sensing::{JointEncoder, JointEncoderConfig};
     use gearbot_fw::trajectory::{JointMove, Profile};
     use gearbot_fw::{Controller, ControllerConfig, SafetyState};
     use stm32f4xx_hal::gpio::{AnyPin, Edge, Input, Output, Pin};
-    use stm32f4xx_hal::pac::{SPI1, TIM2};
+    use stm32f4xx_hal::pac::{SPI1, TIM1, TIM2};
     use stm32f4xx_hal::prelude::*;
     use stm32f4xx_hal::rcc::Config;
     use stm32f4xx_hal::spi::{Mode, Phase, Polarity, Spi};
-    use stm32f4xx_hal::timer::{CounterHz, Event, Flag};
+    use stm32f4xx_hal::timer::{CPin, CounterHz, Event, Flag, PwmChannel};
     use stm32f4xx_hal::watchdog::IndependentWatchdog;
 
     /// Joints.
@@ -144,7 +114,10 @@ mod app {
     type Bus = Spi<SPI1, false, u16>;
     type Encoder =
         JointEncoder<As5047p<AtomicDevice<'static, Bus, AnyPin<Output>, CycleDelay>, CycleDelay>>;
-    type Drive = Braked<MotorDriver<Pwm, AnyPin<Output>, AnyPin<Output>>, AnyPin<Output>>;
+    /// Joint `C + 1`'s drive: TIM1 channel `C` (the HAL's channel type names
+    /// its channel, so the two drives are a tuple, one type each).
+    type Drive<const C: u8> =
+        Braked<MotorDriver<PwmChannel<TIM1, C>, AnyPin<Output>, AnyPin<Output>>, AnyPin<Output>>;
 
     #[shared]
     struct Shared {
@@ -154,7 +127,7 @@ mod app {
     #[local]
     struct Local {
         encoders: [Encoder; N],
-        drives: [Drive; N],
+        drives: (Drive<0>, Drive<1>),
         tick: CounterHz<TIM2>,
         watchdog: IndependentWatchdog,
         button: Pin<'A', 0, Input>,
@@ -162,30 +135,44 @@ mod app {
 
     // lines: joint
     /// Motor constants of the drives (example values; measure yours).
-    fn electrical() -> MotorConfig {
-        MotorConfig {
-            // Placeholders that `MotorConfig::from_model` overwrites; removed
-            // once MotorConfig splits electrical from model data (issue 16).
-            gear_ratio: 1.0,
-            efficiency: 1.0,
-            torque_constant: 1.5,
-            back_emf_constant: 1.5,
-            resistance: 0.1,
-            supply_voltage: 48.0,
-            current_limit: 300.0,
-            invert: false,
-            efficiency_speed_scale: DEFAULT_EFFICIENCY_SPEED_SCALE,
-        }
+    const ELECTRICAL: MotorElectrical = MotorElectrical {
+        torque_constant: 1.5,
+        back_emf_constant: 1.5,
+        resistance: 0.1,
+        supply_voltage: 48.0,
+        current_limit: 300.0,
+    };
+    /// Encoder speed observer bandwidth, rad/s.
+    const OBSERVER_BANDWIDTH: f32 = 300.0;
+
+    /// A joint's drive: PWM channel (enabled here: `MotorDriver` sets the
+    /// duty only), direction, enable and brake pins, motor data.
+    fn drive<const C: u8>(
+        mut pwm: PwmChannel<TIM1, C>,
+        [dir, en, brake]: [AnyPin<Output>; 3],
+        config: MotorConfig,
+    ) -> Option<Drive<C>>
+    where
+        TIM1: CPin<C>,
+    {
+        pwm.enable();
+        let motor = MotorDriver::new(pwm, dir, en, config).ok()?;
+        Some(Braked::new(motor, brake, Level::Low))
     }
 
-    fn observer() -> ObserverConfig {
-        // `period` repeats the controller's (issue 16: taken from it later).
-        ObserverConfig {
-            bandwidth: 300.0,
-            damping: 1.0,
-            period: PERIOD,
-            output: SpeedOutput::Rate,
-        }
+    /// A joint's AS5047P (chip select `cs` on the shared bus), homed here.
+    fn encoder(
+        bus: &'static AtomicCell<Bus>,
+        mut cs: AnyPin<Output>,
+        config: JointEncoderConfig,
+    ) -> Option<Encoder> {
+        let _ = cs.set_high();
+        let Ok(device) = AtomicDevice::new(bus, cs, CycleDelay);
+        let mut as5047p = As5047p::new(device, CycleDelay);
+        as5047p.wait_power_up();
+        let mut encoder = JointEncoder::new(as5047p, config).ok()?;
+        encoder.home_here().ok()?;
+        Some(encoder)
     }
 
     // lines: setup
@@ -200,44 +187,20 @@ mod app {
         let mut rcc = dp.RCC.freeze(Config::hse(8.MHz()).sysclk(SYSCLK_HZ.Hz()));
         let gpioa = dp.GPIOA.split(&mut rcc);
         let gpioe = dp.GPIOE.split(&mut rcc);
-        // Built from robot.toml at build time (src/robot.rs): read from flash.
-        let model = robot::MODEL.clone();
-
-        // Drives: TIM1 CH1 / CH2; MotorDriver sets the duty only, the
-        // channel's output is enabled here.
         let (_pwm, (ch1, ch2, ..)) = dp.TIM1.pwm_hz(20.kHz(), &mut rcc);
-        let (mut pwm1, mut pwm2) = (ch1.with(gpioa.pa8), ch2.with(gpioa.pa9));
-        pwm1.enable();
-        pwm2.enable();
-        let pins = [
-            (
-                Pwm::Ch1(pwm1),
-                gpioe.pe0.into_push_pull_output().erase(),
-                gpioe.pe1.into_push_pull_output().erase(),
-                gpioe.pe4.into_push_pull_output().erase(),
-            ),
-            (
-                Pwm::Ch2(pwm2),
-                gpioe.pe2.into_push_pull_output().erase(),
-                gpioe.pe3.into_push_pull_output().erase(),
-                gpioe.pe5.into_push_pull_output().erase(),
-            ),
+        // Drives: TIM1 CH1 / CH2, then each joint's direction, enable and
+        // brake pins.
+        let (pwm1, pwm2) = (ch1.with(gpioa.pa8), ch2.with(gpioa.pa9));
+        let pins1 = [
+            gpioe.pe0.into_push_pull_output().erase(),
+            gpioe.pe1.into_push_pull_output().erase(),
+            gpioe.pe4.into_push_pull_output().erase(),
         ];
-        // lines: joint
-        let mut drives = heapless::Vec::<Drive, N>::new();
-        for (j, (pwm, dir, en, brake)) in pins.into_iter().enumerate() {
-            let Some(config) = MotorConfig::from_model(&model, j, electrical()) else {
-                safe_halt()
-            };
-            let Ok(motor) = MotorDriver::new(pwm, dir, en, config) else {
-                safe_halt()
-            };
-            if drives.push(Braked::new(motor, brake, Level::Low)).is_err() {
-                safe_halt()
-            }
-        }
-
-        // lines: setup
+        let pins2 = [
+            gpioe.pe2.into_push_pull_output().erase(),
+            gpioe.pe3.into_push_pull_output().erase(),
+            gpioe.pe5.into_push_pull_output().erase(),
+        ];
         // Encoders: two AS5047P on SPI1 (mode 1, 16-bit frames), one chip
         // select each.
         let mode = Mode {
@@ -251,36 +214,27 @@ mod app {
             &mut rcc,
         );
         let bus = &*cx.local.bus.write(AtomicCell::new(spi.frame_size_16bit()));
-        let cs = [
-            gpioa.pa4.into_push_pull_output().erase(),
-            gpioa.pa3.into_push_pull_output().erase(),
-        ];
+        let cs1 = gpioa.pa4.into_push_pull_output().erase();
+        let cs2 = gpioa.pa3.into_push_pull_output().erase();
+        // Built from robot.toml at build time (src/robot.rs): read from flash.
+        let mut config = ControllerConfig::computed_torque(robot::MODEL.clone(), PERIOD, 30.0);
+        config.supervisor.deadline_ticks = Some(DEADLINE_CYCLES);
+
         // lines: joint
-        let mut encoders = heapless::Vec::<Encoder, N>::new();
-        let mut noise = [0.0; N];
-        for (j, mut cs) in cs.into_iter().enumerate() {
-            let _ = cs.set_high();
-            let Ok(device) = AtomicDevice::new(bus, cs, CycleDelay);
-            let mut as5047p = As5047p::new(device, CycleDelay);
-            as5047p.wait_power_up();
-            let Ok(config) = JointEncoderConfig::from_model(&model, j, COUNTS_PER_REV, observer())
-            else {
-                safe_halt()
-            };
-            let (Some(n), Ok(mut encoder)) = (noise.get_mut(j), JointEncoder::new(as5047p, config))
-            else {
-                safe_halt()
-            };
-            *n = config.speed_noise();
-            if encoder.home_here().is_err() || encoders.push(encoder).is_err() {
-                safe_halt()
-            }
-        }
+        let [m1, m2] = MotorConfig::all_from_model(&config.model, &[ELECTRICAL; N]);
+        let drives = (drive(pwm1, pins1, m1), drive(pwm2, pins2, m2));
+        let from_controller =
+            |j| JointEncoderConfig::from_controller(&config, j, COUNTS_PER_REV, OBSERVER_BANDWIDTH);
+        let (Ok(e1), Ok(e2)) = (from_controller(0), from_controller(1)) else {
+            safe_halt()
+        };
+        let encoders = [encoder(bus, cs1, e1), encoder(bus, cs2, e2)];
+        config = config.with_speed_noise(&[e1.speed_noise(), e2.speed_noise()]);
+        let ((Some(d1), Some(d2)), [Some(enc1), Some(enc2)]) = (drives, encoders) else {
+            safe_halt()
+        };
 
         // lines: setup
-        let mut config =
-            ControllerConfig::computed_torque(model, PERIOD, 30.0).with_speed_noise(&noise);
-        config.supervisor.deadline_ticks = Some(DEADLINE_CYCLES);
         let Ok(controller) = Controller::new(config) else {
             safe_halt()
         };
@@ -302,14 +256,11 @@ mod app {
             safe_halt()
         }
         tick.listen(Event::Update);
-        let (Ok(encoders), Ok(drives)) = (encoders.into_array(), drives.into_array()) else {
-            safe_halt()
-        };
         (
             Shared { controller },
             Local {
-                encoders,
-                drives,
+                encoders: [enc1, enc2],
+                drives: (d1, d2),
                 tick,
                 watchdog,
                 button,

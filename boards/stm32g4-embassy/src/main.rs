@@ -18,43 +18,50 @@
 //! Ownership: everything the control loop touches (controller, encoders,
 //! drives, watchdog) lives in one [`Rig`] in a `StaticCell`; the task gets
 //! `&'static mut Rig`, so its future holds a pointer, not the controller.
-//! The six encoders share SPI1 through embassy-embedded-hal's
-//! `SpiDevice` on a `Mutex<CriticalSectionRawMutex, RefCell<Spi>>` (`Sync`,
-//! so the devices, and `Rig`, are `Send`: checked below; over a
-//! `NoopRawMutex` or a bare `RefCell` they would not be).
+//! The six encoders share SPI1 (DMA) through embassy-embedded-hal's async
+//! `SpiDevice` on an `embassy_sync::mutex::Mutex<CriticalSectionRawMutex,
+//! Spi>` (`Sync`, so the devices, and `Rig`, are `Send`: checked below;
+//! over a `NoopRawMutex` they would not be).
+//!
+//! The step is gearbot-fw's split step: `sense` awaits each encoder's
+//! `JointEncoder::sense_async` (gearbot-fw's `As5047pAsync`: every frame a
+//! DMA transfer, the core free meanwhile), then `Controller::compute` and
+//! `Controller::actuate` run the model and drive the six joints, a tuple
+//! of TIM1 and TIM8 drives (no wrapper type).
 //!
 //! Safety: the IWDG (5 ms) is fed only after a step that met its deadline;
 //! a panic or fault turns TIM1/TIM8's outputs off and waits for it. The
 //! step's fault handling (torque off, brakes engaged) is the library's.
-//! Start-up: the arm rests at its joint zero; every encoder is homed there,
-//! the controller arms on the first good reading and moves to [`TARGET`].
+//! Start-up: the arm rests at its joint zero; the control task homes every
+//! encoder there, then starts the watchdog; the controller arms on the
+//! first good reading and moves to [`TARGET`].
 #![no_std]
 #![no_main]
 
 mod robot;
 
-use core::cell::RefCell;
-use core::convert::Infallible;
-use embassy_embedded_hal::shared_bus::blocking::spi::SpiDevice;
+use embassy_embedded_hal::shared_bus::asynch::spi::SpiDevice;
 use embassy_executor::Spawner;
 use embassy_stm32::gpio::{AnyPin, Level, Output, OutputType, Speed};
-use embassy_stm32::mode::Blocking;
-use embassy_stm32::peripherals::{IWDG, TIM1, TIM8};
+use embassy_stm32::mode::Async;
+use embassy_stm32::peripherals::{DMA1_CH1, DMA1_CH2, IWDG, TIM1, TIM8};
 use embassy_stm32::spi::{self, mode::Master, Spi};
 use embassy_stm32::time::khz;
 use embassy_stm32::timer::low_level::CountingMode;
 use embassy_stm32::timer::simple_pwm::{PwmPin, SimplePwm, SimplePwmChannel};
+use embassy_stm32::timer::Channel;
 use embassy_stm32::wdg::IndependentWatchdog;
-use embassy_stm32::Peri;
+use embassy_stm32::{bind_interrupts, dma, Peri};
 use embassy_sync::blocking_mutex::raw::CriticalSectionRawMutex;
-use embassy_sync::blocking_mutex::Mutex;
-use embassy_time::{Delay, Duration, Instant, Ticker, TICK_HZ};
-use embedded_hal::pwm::{ErrorType, SetDutyCycle};
-use gearbot_fw::drivers::as5047p::COUNTS_PER_REV;
-use gearbot_fw::drivers::DEFAULT_EFFICIENCY_SPEED_SCALE;
-use gearbot_fw::drivers::{As5047p, Braked, Level as Active, MotorConfig, MotorDriver};
-use gearbot_fw::hal::{JointSensor, JointState, SensorError, SensorErrorKind};
-use gearbot_fw::sensing::{JointEncoder, JointEncoderConfig, ObserverConfig, SpeedOutput};
+use embassy_sync::mutex::Mutex;
+use embassy_time::{Delay, Duration, Instant, Ticker, Timer, TICK_HZ};
+use embedded_hal::pwm::SetDutyCycle;
+use gearbot_fw::drivers::as5047p::{COUNTS_PER_REV, POWER_UP_NS};
+use gearbot_fw::drivers::MotorElectrical;
+use gearbot_fw::drivers::{As5047pAsync, Braked, Level as Active, MotorConfig, MotorDriver};
+use gearbot_fw::hal::SensorErrorKind;
+use gearbot_fw::joints::SensorReading;
+use gearbot_fw::sensing::{JointEncoder, JointEncoderConfig};
 use gearbot_fw::trajectory::{JointMove, Profile};
 use gearbot_fw::{Controller, ControllerConfig, SafetyState};
 use static_cell::StaticCell;
@@ -71,83 +78,34 @@ const DEADLINE_TICKS: u32 = (TICK_HZ * PERIOD_US * 6 / 10 / 1_000_000) as u32;
 const TARGET: [f32; N] = [0.3, -0.3, 0.3, 0.0, 0.3, 0.0];
 
 type Pin = Output<'static>;
-type Bus = Spi<'static, Blocking, Master>;
-/// One AS5047P on the shared bus, its own chip select.
-type Encoder = JointEncoder<As5047p<SpiDevice<'static, CriticalSectionRawMutex, Bus, Pin>, Delay>>;
-type Drive = Braked<MotorDriver<Pwm, Pin, Pin>, Pin>;
+type Bus = Spi<'static, Async, Master>;
+/// One AS5047P on the shared bus, its own chip select; async: a read
+/// awaits its DMA transfers.
+type Encoder =
+    JointEncoder<As5047pAsync<SpiDevice<'static, CriticalSectionRawMutex, Bus, Pin>, Delay>>;
+/// A drive on a channel of timer `T` (embassy's channel type names its
+/// timer: the six drives are a tuple of two types).
+type Drive<T> = Braked<MotorDriver<SimplePwmChannel<'static, T>, Pin, Pin>, Pin>;
+type Drives = (
+    Drive<TIM1>,
+    Drive<TIM1>,
+    Drive<TIM1>,
+    Drive<TIM8>,
+    Drive<TIM8>,
+    Drive<TIM8>,
+);
 
-// lines: glue
-/// A channel of TIM1 or TIM8 (embassy's channel type names its timer), so
-/// the six drives are one type. Removed once gearbot-fw takes mixed
-/// drivers (tuple / `Either` joints, issue 16).
-pub enum Pwm {
-    /// Joints 1-3.
-    Tim1(SimplePwmChannel<'static, TIM1>),
-    /// Joints 4-6.
-    Tim8(SimplePwmChannel<'static, TIM8>),
-}
-
-impl ErrorType for Pwm {
-    type Error = Infallible;
-}
-
-impl SetDutyCycle for Pwm {
-    // `SetDutyCycle::` paths: embassy's inherent methods of the same names
-    // take and return u32.
-    fn max_duty_cycle(&self) -> u16 {
-        match self {
-            Pwm::Tim1(c) => SetDutyCycle::max_duty_cycle(c),
-            Pwm::Tim8(c) => SetDutyCycle::max_duty_cycle(c),
-        }
-    }
-    fn set_duty_cycle(&mut self, duty: u16) -> Result<(), Infallible> {
-        match self {
-            Pwm::Tim1(c) => SetDutyCycle::set_duty_cycle(c, duty),
-            Pwm::Tim8(c) => SetDutyCycle::set_duty_cycle(c, duty),
-        }
-    }
-}
-
-/// One joint's reading, taken before the step (the sense phase, which can
-/// then `.await` an async driver) and handed to `Controller::step` as its
-/// sensor. Removed once gearbot-fw splits the step into sense / compute /
-/// actuate (issue 16).
-#[derive(Clone, Copy)]
-struct Sensed {
-    reading: Result<JointState, SensorErrorKind>,
-    homed: bool,
-    resolution: Option<f32>,
-}
-
-impl JointSensor for Sensed {
-    type Error = SensorErrorKind;
-    fn read(&mut self) -> Result<JointState, SensorErrorKind> {
-        self.reading
-    }
-    fn homed(&self) -> bool {
-        self.homed
-    }
-    fn resolution(&self) -> Option<f32> {
-        self.resolution
-    }
-}
-
-/// Reads every encoder once (12 SPI frames, blocking: the async AS5047P
-/// driver makes this an `async fn`).
-fn sense(encoders: &mut [Encoder; N]) -> [Sensed; N] {
-    encoders.each_mut().map(|e| Sensed {
-        reading: e.read().map_err(|err| err.kind()),
-        homed: e.homed(),
-        resolution: e.resolution(),
-    })
-}
+bind_interrupts!(struct Irqs {
+    DMA1_CHANNEL1 => dma::InterruptHandler<DMA1_CH1>;
+    DMA1_CHANNEL2 => dma::InterruptHandler<DMA1_CH2>;
+});
 
 // lines: setup
 /// Everything the control task owns.
 pub struct Rig {
     controller: Controller<N>,
     encoders: [Encoder; N],
-    drives: [Drive; N],
+    drives: Drives,
     watchdog: IndependentWatchdog<'static, IWDG>,
     /// Arm at the next good reading (start-up).
     arm_pending: bool,
@@ -161,20 +119,42 @@ const _: () = {
 };
 
 static RIG: StaticCell<Rig> = StaticCell::new();
-static BUS: StaticCell<Mutex<CriticalSectionRawMutex, RefCell<Bus>>> = StaticCell::new();
+static BUS: StaticCell<Mutex<CriticalSectionRawMutex, Bus>> = StaticCell::new();
 
 // lines: control
+/// Reads every encoder, one after the other on the shared bus (three
+/// 16-bit frames each), each frame a DMA transfer the task awaits: the core
+/// is free meanwhile.
+async fn sense(encoders: &mut [Encoder; N]) -> [SensorReading; N] {
+    let mut readings = [SensorReading::failed(SensorErrorKind::Other); N];
+    for (reading, encoder) in readings.iter_mut().zip(encoders) {
+        *reading = encoder.sense_async().await;
+    }
+    readings
+}
+
 #[embassy_executor::task]
 async fn control(rig: &'static mut Rig) {
+    // Start-up: the arm rests at its joint zero. One power-up wait for all
+    // six chips, then every encoder is homed there; the watchdog (5 ms)
+    // starts after these waits.
+    Timer::after(Duration::from_nanos(u64::from(POWER_UP_NS))).await;
+    for encoder in &mut rig.encoders {
+        if encoder.home_here_async().await.is_err() {
+            safe_halt()
+        }
+    }
+    rig.watchdog.unleash();
     let mut ticker = Ticker::every(Duration::from_micros(PERIOD_US));
     let mut last_ticks = 0;
     loop {
         ticker.next().await;
         let start = Instant::now().as_ticks();
-        let mut sensed = sense(&mut rig.encoders);
-        let status = rig
+        let readings = sense(&mut rig.encoders).await;
+        let computed = rig
             .controller
-            .step(&mut sensed, &mut rig.drives, last_ticks);
+            .compute(&readings, &mut rig.drives, last_ticks);
+        let status = rig.controller.actuate(&mut rig.drives, computed);
         if status.state == SafetyState::Disarmed && rig.arm_pending && rig.controller.arm().is_ok()
         {
             rig.arm_pending = false;
@@ -221,30 +201,24 @@ fn clocks() -> embassy_stm32::Config {
 
 // lines: joint
 /// Motor constants of the drives (example values; measure yours).
-fn electrical() -> MotorConfig {
-    MotorConfig {
-        // Placeholders that `MotorConfig::from_model` overwrites; removed
-        // once MotorConfig splits electrical from model data (issue 16).
-        gear_ratio: 1.0,
-        efficiency: 1.0,
-        torque_constant: 0.26,
-        back_emf_constant: 0.26,
-        resistance: 1.6,
-        supply_voltage: 40.0,
-        current_limit: 6.0,
-        invert: false,
-        efficiency_speed_scale: DEFAULT_EFFICIENCY_SPEED_SCALE,
-    }
-}
+const ELECTRICAL: MotorElectrical = MotorElectrical {
+    torque_constant: 0.26,
+    back_emf_constant: 0.26,
+    resistance: 1.6,
+    supply_voltage: 40.0,
+    current_limit: 6.0,
+};
+/// Encoder speed observer bandwidth, rad/s.
+const OBSERVER_BANDWIDTH: f32 = 300.0;
 
-fn observer() -> ObserverConfig {
-    // `period` repeats the controller's (issue 16: taken from it later).
-    ObserverConfig {
-        bandwidth: 300.0,
-        damping: 1.0,
-        period: PERIOD,
-        output: SpeedOutput::Rate,
-    }
+/// A joint's drive from its PWM channel, direction, enable and brake pins
+/// and motor data.
+fn drive<P: SetDutyCycle>(
+    pwm: P,
+    (((dir, en), brake), config): (((Pin, Pin), Pin), MotorConfig),
+) -> Option<Braked<MotorDriver<P, Pin, Pin>, Pin>> {
+    let motor = MotorDriver::new(pwm, dir, en, config).ok()?;
+    Some(Braked::new(motor, brake, Active::Low))
 }
 
 // lines: setup
@@ -262,11 +236,10 @@ fn outputs(pins: [Peri<'static, AnyPin>; N]) -> [Pin; N] {
 /// configuration is refused.
 fn setup() -> Option<&'static mut Rig> {
     let p = embassy_stm32::init(clocks());
-    // Built from robot.toml at build time (src/robot.rs): read from flash.
-    let model = robot::MODEL.clone();
 
-    // Drives: TIM1 and TIM8, three channels each.
-    let pwm1 = SimplePwm::new(
+    // Drives: TIM1 and TIM8, three channels each, enabled here
+    // (`MotorDriver` sets the duty only).
+    let mut pwm1 = SimplePwm::new(
         p.TIM1,
         Some(PwmPin::new(p.PA8, OutputType::PushPull)),
         Some(PwmPin::new(p.PA9, OutputType::PushPull)),
@@ -274,9 +247,8 @@ fn setup() -> Option<&'static mut Rig> {
         None,
         khz(20),
         CountingMode::EdgeAlignedUp,
-    )
-    .split();
-    let pwm8 = SimplePwm::new(
+    );
+    let mut pwm8 = SimplePwm::new(
         p.TIM8,
         Some(PwmPin::new(p.PC6, OutputType::PushPull)),
         Some(PwmPin::new(p.PC7, OutputType::PushPull)),
@@ -284,66 +256,60 @@ fn setup() -> Option<&'static mut Rig> {
         None,
         khz(20),
         CountingMode::EdgeAlignedUp,
-    )
-    .split();
-    let mut pwm = [
-        Pwm::Tim1(pwm1.ch1),
-        Pwm::Tim1(pwm1.ch2),
-        Pwm::Tim1(pwm1.ch3),
-        Pwm::Tim8(pwm8.ch1),
-        Pwm::Tim8(pwm8.ch2),
-        Pwm::Tim8(pwm8.ch3),
-    ];
-    // MotorDriver sets the duty only: the channel's output is enabled here.
-    for ch in &mut pwm {
-        match ch {
-            Pwm::Tim1(c) => c.enable(),
-            Pwm::Tim8(c) => c.enable(),
-        }
+    );
+    for ch in [Channel::Ch1, Channel::Ch2, Channel::Ch3] {
+        pwm1.channel(ch).enable();
+        pwm8.channel(ch).enable();
     }
+    let (pwm1, pwm8) = (pwm1.split(), pwm8.split());
     let dir = outputs(any_pins!(p, PB0, PB1, PB2, PB10, PB11, PB12));
     let en = outputs(any_pins!(p, PB13, PB14, PB15, PC9, PC10, PC11));
     let brake = outputs(any_pins!(p, PB4, PB5, PB6, PB7, PB9, PC12));
 
-    // Encoders: six AS5047P on SPI1 (mode 1, 16-bit frames), one chip
+    // Encoders: six AS5047P on SPI1 (mode 1, 16-bit frames, DMA), one chip
     // select each, high (idle) at start.
     let mut spi_config = spi::Config::default();
     spi_config.mode = spi::MODE_1;
-    let bus = Spi::new_blocking(p.SPI1, p.PA5, p.PA7, p.PA6, spi_config);
-    let bus = &*BUS.init(Mutex::new(RefCell::new(bus)));
+    let bus = Spi::new(
+        p.SPI1, p.PA5, p.PA7, p.PA6, p.DMA1_CH1, p.DMA1_CH2, Irqs, spi_config,
+    );
+    let bus = &*BUS.init(Mutex::new(bus));
     let cs = any_pins!(p, PC0, PC1, PC2, PC3, PC4, PC5);
     let cs = cs.map(|p: Peri<'static, AnyPin>| Output::new(p, Level::High, Speed::VeryHigh));
+    // Built from robot.toml at build time (src/robot.rs): read from flash.
+    let mut config = ControllerConfig::computed_torque(robot::MODEL.clone(), PERIOD, 30.0);
+    config.supervisor.deadline_ticks = Some(DEADLINE_TICKS);
 
     // lines: joint
-    let mut drives = heapless::Vec::<Drive, N>::new();
-    for (j, (((pwm, dir), en), brake)) in pwm.into_iter().zip(dir).zip(en).zip(brake).enumerate() {
-        let config = MotorConfig::from_model(&model, j, electrical())?;
-        let motor = MotorDriver::new(pwm, dir, en, config).ok()?;
-        drives.push(Braked::new(motor, brake, Active::Low)).ok()?;
-    }
+    let motors = MotorConfig::all_from_model(&config.model, &[ELECTRICAL; N]);
+    let mut joint = dir.into_iter().zip(en).zip(brake).zip(motors);
+    let drives = (
+        drive(pwm1.ch1, joint.next()?)?,
+        drive(pwm1.ch2, joint.next()?)?,
+        drive(pwm1.ch3, joint.next()?)?,
+        drive(pwm8.ch1, joint.next()?)?,
+        drive(pwm8.ch2, joint.next()?)?,
+        drive(pwm8.ch3, joint.next()?)?,
+    );
     let mut encoders = heapless::Vec::<Encoder, N>::new();
     let mut noise = [0.0; N];
-    for (j, cs) in cs.into_iter().enumerate() {
-        let mut as5047p = As5047p::new(SpiDevice::new(bus, cs), Delay);
-        as5047p.wait_power_up();
-        let config = JointEncoderConfig::from_model(&model, j, COUNTS_PER_REV, observer()).ok()?;
-        *noise.get_mut(j)? = config.speed_noise();
-        let mut encoder = JointEncoder::new(as5047p, config).ok()?;
-        encoder.home_here().ok()?;
-        encoders.push(encoder).ok()?;
+    for ((j, cs), noise) in cs.into_iter().enumerate().zip(&mut noise) {
+        let enc =
+            JointEncoderConfig::from_controller(&config, j, COUNTS_PER_REV, OBSERVER_BANDWIDTH);
+        *noise = enc.ok()?.speed_noise();
+        let as5047p = As5047pAsync::new(SpiDevice::new(bus, cs), Delay);
+        encoders
+            .push(JointEncoder::new_async(as5047p, enc.ok()?).ok()?)
+            .ok()?;
     }
 
     // lines: setup
-    let mut config =
-        ControllerConfig::computed_torque(model, PERIOD, 30.0).with_speed_noise(&noise);
-    config.supervisor.deadline_ticks = Some(DEADLINE_TICKS);
-    let controller = Controller::new(config).ok()?;
-    let mut watchdog = IndependentWatchdog::new(p.IWDG, 5_000);
-    watchdog.unleash();
+    let controller = Controller::new(config.with_speed_noise(&noise)).ok()?;
+    let watchdog = IndependentWatchdog::new(p.IWDG, 5_000);
     Some(RIG.init(Rig {
         controller,
         encoders: encoders.into_array().ok()?,
-        drives: drives.into_array().ok()?,
+        drives,
         watchdog,
         arm_pending: true,
     }))
