@@ -14,7 +14,9 @@
 //! The move: from the home pose (every joint at 0, or the middle of its
 //! position range when 0 is outside it) a small joint move (0.2 rad /
 //! 0.02 m, away from the nearer limit), slow enough for half the file's
-//! velocity limit. It exits with failure if the move misses its limits.
+//! velocity limit, under computed torque on the model observer
+//! (`controller_config` says why). It exits with failure if the move
+//! misses its limits.
 #![no_std]
 #![no_main]
 
@@ -25,7 +27,9 @@ use cortex_m_semihosting::{debug, hprintln};
 use gearbot_core::algorithm::inverse_dynamics;
 use gearbot_core::model::{JointKind, Limits};
 use gearbot_core::{CoulombModel, Data, Model, Real};
+use gearbot_fw::drivers::as5047p::COUNTS_PER_REV;
 use gearbot_fw::drivers::{MotorConfig, MotorElectrical};
+use gearbot_fw::sensing::{JointEncoderConfig, StateEstimator};
 use gearbot_fw::trajectory::{JointMove, Profile};
 use gearbot_fw::{Controller, ControllerConfig, SafetyState};
 use qemu_demo::plant::Plant;
@@ -182,12 +186,44 @@ fn motor_configs(
     })
 }
 
+/// Computed torque at `OMEGA` on the model observer
+/// ([`StateEstimator::recommended`], disturbance compensated), its friction
+/// compensation's speed scale from the sensors' speed noise.
+///
+/// Why not the sensors' own speed: a geared joint with Coulomb friction
+/// (the 10:1 elbow of `firmware/qemu-demo/robot.toml`: 0.1 N·m against a
+/// mass-matrix diagonal of about 0.009 kg·m²) starts the move creeping
+/// below one count per period, so the tracking observer reads zero speed
+/// and the controller compensates no friction just when breaking away
+/// needs all of it; the PD terms alone need `F_c / (M_jj ω²)` ≈ 13 mrad of
+/// error for that, the joint sticks for tens of ms while its reference
+/// moves, and the frozen-sensor check (`SupervisorConfig::stale_reads`)
+/// rightly cannot tell this from a dead sensor: torque off. The model
+/// observer's speed follows the model's acceleration for the commanded
+/// torque and its disturbance state takes up the friction the
+/// compensation misses, so the joint breaks away within a fraction of a
+/// mrad. And the 1:1 default speed scale (0.3 rad/s) is 10 to 100 times
+/// the speed noise behind these gears: left there it compensates only a
+/// part of the friction at the move's low speeds (the PUMA 560's settle
+/// then ends 4 mrad short).
+fn controller_config(model: &Model<f32, N>, owned: Model<f32, N>) -> Option<ControllerConfig<N>> {
+    let enc: [JointEncoderConfig; N] = try_array(|j| {
+        JointEncoderConfig::from_model(model, j, COUNTS_PER_REV, rig::observer(PERIOD)).ok()
+    })?;
+    let mut config = ControllerConfig::computed_torque(owned, PERIOD, OMEGA)
+        .with_speed_noise(&enc.map(|c| c.speed_noise()));
+    config.estimator = StateEstimator::recommended(enc.map(|c| c.rad_per_count()), PERIOD, OMEGA);
+    Some(config)
+}
+
 /// What the run measured, for the pass decision.
 struct Outcome {
     max_err: f32,
     final_err: f32,
     peak_tau: [f32; N],
     limits_ok: bool,
+    /// The step at which the controller left `Running`, if it did.
+    left_running: Option<u32>,
 }
 
 fn run() -> Option<bool> {
@@ -216,8 +252,8 @@ fn run() -> Option<bool> {
     let mut sensors: [AbsSensor<'_>; N] =
         try_array(|j| rig::abs_sensor(&wires, j, configs[j].gear_ratio, q0[j], PERIOD))?;
     let mut drivers: [Motor<'_>; N] = try_array(|j| rig::motor(&wires, j, configs[j]))?;
-    let Ok(mut ctl) = Controller::<N>::new(ControllerConfig::computed_torque(owned, PERIOD, OMEGA))
-    else {
+    let config = controller_config(model, owned)?;
+    let Ok(mut ctl) = Controller::<N>::new(config) else {
         hprintln!("robot: controller configuration refused");
         return None;
     };
@@ -245,6 +281,7 @@ fn run() -> Option<bool> {
         final_err: 0.0,
         peak_tau: [0.0; N],
         limits_ok: true,
+        left_running: None,
     };
     let (mut total, mut max, mut elapsed) = (0u64, 0u64, 0u32);
     for k in 0..steps {
@@ -275,6 +312,9 @@ fn run() -> Option<bool> {
         }
         motors.set_shafts(&wires, &plant.q);
         out.limits_ok &= within_limits(model, &plant.q, &plant.qd);
+        if out.left_running.is_none() && ctl.state() != SafetyState::Running {
+            out.left_running = Some(k);
+        }
     }
     for j in 0..N {
         out.final_err = out.final_err.max((q1[j] - plant.q[j]).abs());
@@ -337,6 +377,13 @@ fn report(model: &Model<f32, N>, ctl: &Controller<N>, o: &Outcome, steps: u32) -
         if o.limits_ok { "kept" } else { "EXCEEDED" },
         if torque_ok { "kept" } else { "EXCEEDED" }
     );
+    if let Some(first) = ctl.supervisor().first_fault() {
+        hprintln!(
+            "robot: first fault {:?}, left Running at step {:?}",
+            first,
+            o.left_running
+        );
+    }
     let ok = ctl.state() == SafetyState::Running
         && f.is_empty()
         && o.limits_ok
