@@ -65,6 +65,15 @@ if [ -x scripts/target.sh ]; then
         --actuators examples/byo-arm/arm.side.toml --out out/byo-arm/arm.toml
     scripts/target.sh qemu --robot out/byo-arm/arm.toml
 
+    # Robot files unlike it (each ~15-25 s: an image build and a QEMU run):
+    # the image's default 3-joint arm (geared, Coulomb friction on a light
+    # elbow) and the PUMA 560 preset (6 joints, heavy links), written by
+    # host-sim as a user would.
+    step "qemu-robot on more robot files: firmware/qemu-demo/robot.toml, the PUMA 560 preset"
+    scripts/target.sh qemu --robot firmware/qemu-demo/robot.toml
+    cargo run --release -q -p host-sim -- presets --write out/presets
+    scripts/target.sh qemu --robot out/presets/puma560.toml
+
     step "processor-in-the-loop: the Cortex-M4F image on QEMU against the plant, vs in process"
     cargo test --release -p host-sim --test pil -- --ignored --test-threads 1
 fi
