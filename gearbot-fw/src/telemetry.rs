@@ -132,10 +132,29 @@ impl<const N: usize, const CAP: usize> Telemetry<N, CAP> {
     pub fn record_ref(&mut self, sample: &SampleRef<'_, N>) {
         if let Some(slot) = self.due_slot(sample.step) {
             slot.step = sample.step;
-            slot.q = *sample.q;
-            slot.qd = *sample.qd;
-            slot.q_ref = *sample.q_ref;
-            slot.tau = *sample.tau;
+            // One pass, the four arrays interleaved: register loads and
+            // stores, where four array assignments become four calls of
+            // the library's word-by-word `memcpy` on the Cortex-M
+            // (`stage_telemetry` in `ci/expected/qemu-icount.txt`).
+            for (j, (q, (qd, (q_ref, tau)))) in slot
+                .q
+                .iter_mut()
+                .zip(
+                    slot.qd
+                        .iter_mut()
+                        .zip(slot.q_ref.iter_mut().zip(slot.tau.iter_mut())),
+                )
+                .enumerate()
+            {
+                if let (Some(a), Some(b), Some(c), Some(d)) = (
+                    sample.q.get(j),
+                    sample.qd.get(j),
+                    sample.q_ref.get(j),
+                    sample.tau.get(j),
+                ) {
+                    (*q, *qd, *q_ref, *tau) = (*a, *b, *c, *d);
+                }
+            }
             slot.state = sample.state;
             slot.faults = sample.faults;
         }

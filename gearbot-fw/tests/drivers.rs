@@ -92,6 +92,60 @@ fn motor_negative_torque_sets_direction_low_and_enables_once() {
     en.done();
 }
 
+/// The applied torque `command` reports is `MotorConfig::joint_torque` of
+/// the delivered motor torque (the driver reuses the command's efficiency
+/// blend unless the voltage clamp acts): within a few ulp, over both signs
+/// of the gear ratio, the blend band, current and voltage saturation.
+#[test]
+fn motor_applied_torque_is_joint_torque_of_delivered_current() {
+    for gear_ratio in [10.0f32, -7.5] {
+        let c = MotorConfig {
+            gear_ratio,
+            ..motor_config()
+        };
+        let mut pwm = PwmMock::new(&init(1000));
+        let mut dir = PinMock::new(&[]);
+        let mut en = PinMock::new(&[PinT::set(State::Low)]);
+        let m = MotorDriver::new(pwm.clone(), dir.clone(), en.clone(), c).unwrap();
+        let (mut current, mut voltage, mut plain) = (0, 0, 0);
+        for t in -40..=40 {
+            for v in -60..=60 {
+                let (tau, qd) = (t as f32 * 0.5, (v * i32::abs(v)) as f32 * 0.01);
+                let cmd = m.command(tau, qd).unwrap();
+                let s = cmd.applied.saturation;
+                let i = if s.voltage {
+                    (cmd.voltage - 0.1 * gear_ratio * qd) / 1.0
+                } else if s.current {
+                    10.0f32.copysign(tau * gear_ratio)
+                } else {
+                    c.motor_torque(tau, qd) / 0.1
+                };
+                let want = c.joint_torque(i * 0.1, qd);
+                let tol = 1e-5 * want.abs().max(1.0);
+                assert!(
+                    (cmd.applied.torque - want).abs() <= tol,
+                    "tau {tau} qd {qd}: {cmd:?} vs {want}"
+                );
+                match (s.current, s.voltage) {
+                    (_, true) => voltage += 1,
+                    (true, false) => current += 1,
+                    (false, false) => {
+                        plain += 1;
+                        assert!((cmd.applied.torque - tau).abs() <= 1e-5 * tau.abs().max(1.0));
+                    }
+                }
+            }
+        }
+        assert!(
+            current > 0 && voltage > 0 && plain > 0,
+            "{current} {voltage} {plain}"
+        );
+        pwm.done();
+        dir.done();
+        en.done();
+    }
+}
+
 #[test]
 fn motor_current_and_voltage_saturation_are_reported() {
     let c = motor_config();

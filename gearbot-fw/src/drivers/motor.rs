@@ -336,8 +336,8 @@ pub struct MotorDriver<P, D, E> {
 /// The products and reciprocals of [`MotorConfig`] that
 /// [`MotorDriver::command`] needs, computed once in [`MotorDriver::new`] so
 /// that a command has one division only (the applied-torque report; 14
-/// cycles on the Cortex-M4F). They round differently from the divisions by
-/// at most a few ulp.
+/// cycles on the Cortex-M4F), two more when the voltage clamp acts. They
+/// round differently from the divisions by at most a few ulp.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct DriveConstants {
     /// `1 / (k η)`: joint → motor torque while driving.
@@ -440,7 +440,9 @@ where
         } else {
             0.0
         };
-        let tau_m = tau * (w * k.motor_per_joint_driving + (1.0 - w) * k.motor_per_joint_braking);
+        // Motor torque per joint torque at this speed and sign.
+        let blend = w * k.motor_per_joint_driving + (1.0 - w) * k.motor_per_joint_braking;
+        let tau_m = tau * blend;
         let i_wanted = tau_m * k.amps_per_nm;
         let i_max = e.current_limit;
         let current_sat = i_wanted.abs() > i_max;
@@ -473,8 +475,15 @@ where
         // `as` saturates float → int; the min keeps rounding inside range.
         // (`as u32` is one saturating vcvt; the value is below 2¹⁶ anyway.)
         let duty = ((duty_f + 0.5) as u32).min(u32::from(self.max_duty)) as u16;
-        // `MotorConfig::joint_torque`.
-        let torque = c.joint_torque(i_actual * e.torque_constant, qd);
+        // `MotorConfig::joint_torque` of the delivered motor torque. Unless
+        // the voltage clamp changed the current, it has the commanded sign,
+        // so its blend is this command's: one division instead of the
+        // blend's second evaluation (equal within f32 rounding).
+        let torque = if voltage_sat {
+            c.joint_torque(i_actual * e.torque_constant, qd)
+        } else {
+            i_actual * e.torque_constant / blend
+        };
         Some(DriveCommand {
             voltage,
             duty,
