@@ -73,6 +73,42 @@ fn multiturn_keeps_integer_counts_over_many_turns() {
     assert_eq!(mt.counts(), truth);
 }
 
+/// The joint position for a zero offset far from the count: beyond `i32`
+/// (the wide conversion) and so far that `counts − zero_offset` overflows
+/// `i64` (saturated, as the difference always was).
+#[test]
+fn joint_encoder_position_for_far_zero_offsets() {
+    let per_count = std::f32::consts::TAU / 16384.0;
+    for (zero_offset, counts_rel) in [
+        (-(1i64 << 40), (1i64 << 40) as f32),
+        (1i64 << 33, -((1i64 << 33) as f32)),
+        (i64::MIN + 5, i64::MAX as f32),
+        (i64::MAX - 5, -(i64::MAX as f32)),
+    ] {
+        let cfg = JointEncoderConfig {
+            counts_per_motor_rev: 1 << 14,
+            gear_ratio: 1.0,
+            zero_offset,
+            invert: false,
+            observer: observer(300.0),
+        };
+        let sim = SimEncoder {
+            counts: 99,
+            per_read: 1,
+            fail_next: false,
+        };
+        let mut enc = JointEncoder::new(sim, cfg).unwrap();
+        // The first read starts the count at the raw value (100); the
+        // offset's own 100 counts vanish in f32 at these magnitudes.
+        let q = enc.read().unwrap().position;
+        let want = counts_rel * per_count;
+        assert!(
+            (q - want).abs() <= want.abs() * 1e-6,
+            "{zero_offset}: {q} vs {want}"
+        );
+    }
+}
+
 #[test]
 fn joint_encoder_resolution_does_not_degrade_after_many_turns() {
     // Gear ratio 100, 2^14 counts per motor turn.

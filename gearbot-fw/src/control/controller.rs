@@ -697,12 +697,13 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
     /// call (gravity PD), plus O(N). Measured on the emulated Cortex-M4F
     /// (`scripts/target.sh qemu`, libm trig, mean over a closed-loop move,
     /// the demo's drivers and mock SPI/counter/PWM included): planar 2R
-    /// 2 071 instructions, of which 440 are inverse dynamics; PUMA 560
-    /// 7 273, of which 2 650 are inverse dynamics, 2 124 the six AS5047P
-    /// reads (1 008 of them mock SPI) and 840 the six motor commands. The
-    /// split by [`Stage`] is [`step_with_probe`](Self::step_with_probe)'s
-    /// (`stage_*` in `ci/expected/qemu-icount.txt`, which holds the
-    /// current figures).
+    /// 1 994 instructions, of which 440 are inverse dynamics; PUMA 560
+    /// 7 113, of which 2 750 are the dynamics stage (inverse dynamics with
+    /// the controller's friction), 2 357 the sense stage (six AS5047P reads
+    /// at 350, 169 of each the mock SPI) and 789 the actuate stage (six
+    /// motor commands at 120, mock PWM and pins included). The split by
+    /// [`Stage`] is [`step_with_probe`](Self::step_with_probe)'s (`stage_*`
+    /// in `ci/expected/qemu-icount.txt`, which holds the current figures).
     #[inline]
     pub fn step<S, A>(
         &mut self,
@@ -967,18 +968,19 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
             let reading = read(j);
             match reading.state {
                 Ok(state) => {
-                    // 2 counts per period at the reference speed; a sensor
-                    // without a resolution is never stale.
-                    let fast = reading
-                        .resolution
-                        .is_some_and(|r| qd_ref.abs() * dt >= 2.0 * r);
+                    // A bit-identical position while moving, at ≥ 2 counts
+                    // per period at the reference speed (a sensor without a
+                    // resolution is never stale). The cheap bit test first:
+                    // a moving joint's reading changes, so the usual read
+                    // stops there.
                     let same = state.position.to_bits() == last.to_bits();
                     *last = state.position;
-                    *stale = if moving & fast & same {
-                        stale.saturating_add(1)
-                    } else {
-                        0
-                    };
+                    let frozen = same
+                        && moving
+                        && reading
+                            .resolution
+                            .is_some_and(|r| qd_ref.abs() * dt >= 2.0 * r);
+                    *stale = if frozen { stale.saturating_add(1) } else { 0 };
                     if *stale >= self.stale_reads {
                         *err = Some(SensorErrorKind::Stale);
                         *ok = false;

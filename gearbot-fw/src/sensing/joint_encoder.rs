@@ -394,13 +394,14 @@ impl<E> JointEncoder<E> {
                 }
                 self.last_good = counts;
                 let v = self.observer.update(counts);
-                let rel = counts.saturating_sub(self.zero_offset);
                 // One `i32 → f32` conversion below 2³¹ counts from zero (the
                 // same value as `i64 → f32`, which is a library call on the
-                // Cortex-M).
+                // Cortex-M); a difference beyond `i32` or one that overflows
+                // `i64` takes the cold path, saturated as before.
+                let (rel, overflow) = counts.overflowing_sub(self.zero_offset);
                 let rel = match i32::try_from(rel) {
-                    Ok(r) => r as f32,
-                    Err(_) => wide_to_f32(rel),
+                    Ok(r) if !overflow => r as f32,
+                    _ => wide_to_f32(counts.saturating_sub(self.zero_offset)),
                 };
                 Ok(JointState {
                     position: rel * self.rad_per_count,
