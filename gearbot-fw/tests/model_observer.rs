@@ -237,3 +237,39 @@ fn the_recommended_settings_follow_the_rule() {
         "a negative gear ratio still gives a positive cell"
     );
 }
+
+/// A controller without room for model observers takes none of their RAM,
+/// builds with the sensor estimator and refuses the model estimator.
+#[test]
+fn no_model_observers_storage() {
+    use gearbot_fw::sensing::NoModelObservers;
+    let model = gearbot_core::presets::planar_2r::<f32>(3).unwrap();
+    let sensor = ControllerConfig::computed_torque(model, T, 30.0);
+    let mut with_model = sensor.clone();
+    with_model.estimator = StateEstimator::Model {
+        joints: [ModelObserverConfig {
+            bandwidth: 30.0,
+            dead_zone: 0.0,
+        }; 2],
+        compensate_disturbance: true,
+    };
+    type Lean = Controller<2, 8, 8, NoModelObservers>;
+    assert!(Lean::new(sensor.clone()).is_ok());
+    assert_eq!(
+        Lean::new(with_model.clone()).err(),
+        Some(gearbot_fw::control::ConfigError::Observer(
+            ModelObserverConfigError::NotStored
+        ))
+    );
+    assert!(Controller::<2>::new(with_model).is_ok());
+    let observer_part = |parts: [(&str, usize); 9]| {
+        parts
+            .iter()
+            .find(|(name, _)| *name == "observer")
+            .map(|p| p.1)
+    };
+    assert_eq!(observer_part(Lean::ram_parts()), Some(0));
+    let full = observer_part(Controller::<2>::ram_parts()).unwrap();
+    assert!(full > 0);
+    assert!(std::mem::size_of::<Lean>() + full <= std::mem::size_of::<Controller<2>>() + 8);
+}

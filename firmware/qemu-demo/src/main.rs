@@ -26,15 +26,13 @@ use embedded_hal::spi::SpiDevice;
 use gearbot_core::algorithm::tip_position;
 use gearbot_core::spatial::Vec3;
 use gearbot_core::{presets, Data, Model};
-use gearbot_fw::control::{
-    OnlineConfig, OnlineEstimator, OnlineStatus, ParameterScale, Stage,
-};
+use gearbot_fw::control::{OnlineConfig, OnlineEstimator, OnlineStatus, ParameterScale, Stage};
 use gearbot_fw::drivers::{MotorConfig, MotorElectrical};
 use gearbot_fw::hal::Counter;
 use gearbot_fw::hal::JointState;
 use gearbot_fw::ik::{self, Elbow};
 use gearbot_fw::sensing::JointEncoderConfig;
-use gearbot_fw::sensing::{ModelObservers, StateEstimator};
+use gearbot_fw::sensing::{ModelObservers, NoModelObservers, StateEstimator};
 use gearbot_fw::supervisor::{FaultSet, Observation, Supervisor, SupervisorConfig};
 use gearbot_fw::telemetry::{Overflow, Sample, Telemetry};
 use gearbot_fw::trajectory::{JointMove, Profile};
@@ -1121,6 +1119,16 @@ fn ram_figures() {
     let figures = [
         ("planar_2r controller_bytes", size_of::<Controller<2>>()),
         ("puma560 controller_bytes", size_of::<Controller<6>>()),
+        // The same without room for model observers (a board that only
+        // ever uses `StateEstimator::Sensor`, as this demo does).
+        (
+            "planar_2r controller_bytes_no_model_observers",
+            size_of::<Controller<2, 8, 8, NoModelObservers>>(),
+        ),
+        (
+            "puma560 controller_bytes_no_model_observers",
+            size_of::<Controller<6, 8, 8, NoModelObservers>>(),
+        ),
         ("planar_2r model_bytes", size_of::<Model<f32, 2>>()),
         ("puma560 model_bytes", size_of::<Model<f32, 6>>()),
         ("puma560 data_bytes", size_of::<Data<f32, 6>>()),

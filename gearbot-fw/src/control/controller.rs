@@ -5,7 +5,9 @@ use super::probe::{NoProbe, Stage, StepProbe};
 use super::stop::StopRamp;
 use crate::hal::{JointState, SensorErrorKind};
 use crate::joints::{JointActuators, JointSensors, SensorReading};
-use crate::sensing::{wrap_pi, ModelObserverConfigError, ModelObservers, StateEstimator};
+use crate::sensing::{
+    wrap_pi, ModelObserverConfigError, ModelObservers, ObserverStorage, StateEstimator,
+};
 use crate::supervisor::stop_deceleration_from_torque;
 use crate::supervisor::{
     steps_for, Fault, FaultKind, FaultSet, Observation, Reaction, Supervisor, SupervisorConfig,
@@ -262,14 +264,18 @@ pub const DEFAULT_QUEUE: usize = 8;
 pub const DEFAULT_TELEMETRY: usize = 8;
 
 /// An `N`-joint controller with a queue of `Q` moves and `L` telemetry
-/// samples (defaults [`DEFAULT_QUEUE`], [`DEFAULT_TELEMETRY`]); its static
-/// RAM, part by part, is [`Controller::ram_parts`]. See the crate docs for
-/// an example.
+/// samples (defaults [`DEFAULT_QUEUE`], [`DEFAULT_TELEMETRY`]), keeping its
+/// model observers in `O` (default `Option<ModelObservers<N>>`; a board that
+/// never uses them saves their RAM with
+/// [`NoModelObservers`](crate::sensing::NoModelObservers), see
+/// [`ObserverStorage`]); its static RAM, part by part, is
+/// [`Controller::ram_parts`]. See the crate docs for an example.
 #[derive(Clone, Debug)]
 pub struct Controller<
     const N: usize,
     const Q: usize = DEFAULT_QUEUE,
     const L: usize = DEFAULT_TELEMETRY,
+    O: ObserverStorage<N> = Option<ModelObservers<N>>,
 > {
     model: Model<f32, N>,
     data: Data<f32, N>,
@@ -307,10 +313,10 @@ pub struct Controller<
     /// The last position each sensor returned (not the coasted one).
     last_read: [f32; N],
     /// The model observers (with [`StateEstimator::Model`]).
-    observer: Option<ModelObservers<N>>,
+    observer: O,
 }
 
-impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
+impl<const N: usize, const Q: usize, const L: usize, O: ObserverStorage<N>> Controller<N, Q, L, O> {
     /// Validates `config`; the controller starts [`SafetyState::Disarmed`].
     ///
     /// # Errors
@@ -352,8 +358,8 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
                 .is_some_and(|b| b.kind == JointKind::Revolute)
         });
         let mut data = Data::new();
-        let observer = ModelObservers::new(&estimator, &model, &mut data, period)
-            .map_err(ConfigError::Observer)?;
+        let observer =
+            O::build(&estimator, &model, &mut data, period).map_err(ConfigError::Observer)?;
         Ok(Self {
             model,
             data,
@@ -403,7 +409,7 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
             + size_of::<Supervisor<N>>()
             + size_of::<SegmentQueue<N, Q>>()
             + size_of::<Telemetry<N, L>>()
-            + size_of::<Option<ModelObservers<N>>>()
+            + size_of::<O>()
             + size_of::<Option<StopRamp<N>>>();
         [
             ("model", size_of::<Model<f32, N>>()),
@@ -412,7 +418,7 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
             ("supervisor", size_of::<Supervisor<N>>()),
             ("queue", size_of::<SegmentQueue<N, Q>>()),
             ("telemetry", size_of::<Telemetry<N, L>>()),
-            ("observer", size_of::<Option<ModelObservers<N>>>()),
+            ("observer", size_of::<O>()),
             ("stop", size_of::<Option<StopRamp<N>>>()),
             ("joints", size_of::<Self>().saturating_sub(named)),
         ]
@@ -697,10 +703,10 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
     /// call (gravity PD), plus O(N). Measured on the emulated Cortex-M4F
     /// (`scripts/target.sh qemu`, libm trig, mean over a closed-loop move,
     /// the demo's drivers and mock SPI/counter/PWM included): planar 2R
-    /// 1 994 instructions, of which 440 are inverse dynamics; PUMA 560
-    /// 7 113, of which 2 750 are the dynamics stage (inverse dynamics with
-    /// the controller's friction), 2 357 the sense stage (six AS5047P reads
-    /// at 350, 169 of each the mock SPI) and 789 the actuate stage (six
+    /// 1 993 instructions, of which 440 are inverse dynamics; PUMA 560
+    /// 7 114, of which 2 751 are the dynamics stage (inverse dynamics with
+    /// the controller's friction), 2 359 the sense stage (six AS5047P reads
+    /// at 350, 168 of each the mock SPI) and 789 the actuate stage (six
     /// motor commands at 120, mock PWM and pins included). The split by
     /// [`Stage`] is [`step_with_probe`](Self::step_with_probe)'s (`stage_*`
     /// in `ci/expected/qemu-icount.txt`, which holds the current figures).
@@ -819,7 +825,7 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
             self.measured.map(|m| m.position),
             self.measured.map(|m| m.velocity),
         );
-        if let Some(o) = &mut self.observer {
+        if let Some(o) = self.observer.get_mut() {
             o.estimate(&mut self.measured, &sensor_error.map(|e| e.is_none()));
         }
         let q: [f32; N] = self.measured.map(|m| m.position);
@@ -907,7 +913,7 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
         let q: [f32; N] = self.measured.map(|m| m.position);
         let qd: [f32; N] = self.measured.map(|m| m.velocity);
         self.drive(actuators, &mut tau, &qd);
-        if let Some(o) = &mut self.observer {
+        if let Some(o) = self.observer.get_mut() {
             let driven = matches!(self.state, SafetyState::Running | SafetyState::Stopping);
             o.applied(&tau, driven && tracking);
         }
@@ -1010,7 +1016,7 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
             self.queue.rehold(*q);
             self.source = Source::Queue;
             self.resync = false;
-            if let Some(o) = &mut self.observer {
+            if let Some(o) = self.observer.get_mut() {
                 o.clear_disturbance();
             }
         }
@@ -1194,14 +1200,14 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
                     };
                     *a += kp * (rq - mq) + kd * (rqd - mqd);
                 }
-                if let Some(o) = &self.observer {
+                if let Some(o) = self.observer.get() {
                     o.compensate(&mut qdd);
                 }
                 probe.stage_done(Stage::Law);
                 *tau =
                     *inverse_dynamics(&self.model, &mut self.data, &q_dyn, qd, &qdd, self.friction);
                 probe.stage_done(Stage::Dynamics);
-                if let Some(o) = &mut self.observer {
+                if let Some(o) = self.observer.get_mut() {
                     o.commanded(&qdd, tau);
                 }
             }
@@ -1227,7 +1233,7 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
                     };
                     *t = kp * (rq - mq) + kd * (rqd - mqd) + gg;
                 }
-                if let Some(o) = &mut self.observer {
+                if let Some(o) = self.observer.get_mut() {
                     o.commanded(&[0.0; N], &grav);
                 }
             }
@@ -1237,7 +1243,7 @@ impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
 
 /// The online estimator's way into the model (see
 /// [`OnlineEstimator`](super::OnlineEstimator)); kept apart from the step.
-impl<const N: usize, const Q: usize, const L: usize> Controller<N, Q, L> {
+impl<const N: usize, const Q: usize, const L: usize, O: ObserverStorage<N>> Controller<N, Q, L, O> {
     /// Replaces joint `joint`'s friction in the model from the next step on
     /// (a re-estimated coefficient): the computed torques then compensate
     /// it. O(N); safe to call between steps.

@@ -9,8 +9,8 @@ pub use joint_encoder::{
     JointEncoder, JointEncoderConfig, JointEncoderConfigError, JointEncoderError, NoReading,
 };
 pub use model_observer::{
-    ModelObserver, ModelObserverConfig, ModelObserverConfigError, ModelObservers, StateEstimator,
-    BANDWIDTH_RATIO, MAX_BANDWIDTH_PERIOD,
+    ModelObserver, ModelObserverConfig, ModelObserverConfigError, ModelObservers, NoModelObservers,
+    ObserverStorage, StateEstimator, BANDWIDTH_RATIO, MAX_BANDWIDTH_PERIOD,
 };
 pub use multiturn::{signed_difference, MultiTurn};
 pub use observer::{ObserverConfig, ObserverConfigError, SpeedOutput, TrackingObserver};

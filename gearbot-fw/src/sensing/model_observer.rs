@@ -39,6 +39,9 @@ pub enum ModelObserverConfigError {
     },
     /// The period is not finite and > 0.
     Period,
+    /// [`StateEstimator::Model`] for a controller built without room for
+    /// model observers ([`NoModelObservers`]).
+    NotStored,
 }
 
 impl core::fmt::Display for ModelObserverConfigError {
@@ -57,6 +60,10 @@ impl core::fmt::Display for ModelObserverConfigError {
                 )
             }
             Self::Period => write!(f, "observer period must be finite and > 0"),
+            Self::NotStored => write!(
+                f,
+                "model observers requested from a controller built without them (NoModelObservers)"
+            ),
         }
     }
 }
@@ -69,7 +76,7 @@ impl ModelObserverConfigError {
         match self {
             Self::Bandwidth { .. } => Self::Bandwidth { joint },
             Self::DeadZone { .. } => Self::DeadZone { joint },
-            Self::Period => Self::Period,
+            other => other,
         }
     }
 }
@@ -476,5 +483,85 @@ impl<const N: usize> ModelObservers<N> {
     /// The observers.
     pub fn joints(&self) -> &[ModelObserver; N] {
         &self.joints
+    }
+}
+
+/// Where a [`Controller`](crate::Controller) keeps its model observers
+/// (its last type parameter): `Option<ModelObservers<N>>`, the default,
+/// lets the [`StateEstimator`] be chosen at run time and reserves the bank
+/// (`size_of::<Option<ModelObservers<N>>>()`: 124 bytes for 2 joints, 364
+/// for 6 on the Cortex-M4F) even for [`StateEstimator::Sensor`];
+/// [`NoModelObservers`] takes no RAM and refuses [`StateEstimator::Model`].
+pub trait ObserverStorage<const N: usize>: Sized {
+    /// The storage for `estimator` (`data` is scratch for the mass matrix).
+    ///
+    /// # Errors
+    /// [`ModelObserverConfigError`] naming the joint, or
+    /// [`ModelObserverConfigError::NotStored`].
+    fn build(
+        estimator: &StateEstimator<N>,
+        model: &Model<f32, N>,
+        data: &mut Data<f32, N>,
+        period: f32,
+    ) -> Result<Self, ModelObserverConfigError>;
+    /// The bank, if there is one.
+    fn get(&self) -> Option<&ModelObservers<N>>;
+    /// The bank, if there is one, mutably.
+    fn get_mut(&mut self) -> Option<&mut ModelObservers<N>>;
+}
+
+impl<const N: usize> ObserverStorage<N> for Option<ModelObservers<N>> {
+    fn build(
+        estimator: &StateEstimator<N>,
+        model: &Model<f32, N>,
+        data: &mut Data<f32, N>,
+        period: f32,
+    ) -> Result<Self, ModelObserverConfigError> {
+        ModelObservers::new(estimator, model, data, period)
+    }
+    #[inline(always)]
+    fn get(&self) -> Option<&ModelObservers<N>> {
+        self.as_ref()
+    }
+    #[inline(always)]
+    fn get_mut(&mut self) -> Option<&mut ModelObservers<N>> {
+        self.as_mut()
+    }
+}
+
+/// No model observers: zero bytes in the controller; a controller of this
+/// storage (`Controller<N, Q, L, NoModelObservers>`) accepts
+/// [`StateEstimator::Sensor`] only.
+///
+/// ```
+/// use gearbot_fw::sensing::NoModelObservers;
+/// use gearbot_fw::{Controller, ControllerConfig};
+/// let model = gearbot_fw::gearbot_core::presets::planar_2r::<f32>(3).unwrap();
+/// let config = ControllerConfig::computed_torque(model, 1e-3, 30.0);
+/// let lean = Controller::<2, 8, 8, NoModelObservers>::new(config.clone()).unwrap();
+/// assert!(core::mem::size_of_val(&lean) < core::mem::size_of::<Controller<2>>());
+/// ```
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct NoModelObservers;
+
+impl<const N: usize> ObserverStorage<N> for NoModelObservers {
+    fn build(
+        estimator: &StateEstimator<N>,
+        _model: &Model<f32, N>,
+        _data: &mut Data<f32, N>,
+        _period: f32,
+    ) -> Result<Self, ModelObserverConfigError> {
+        match estimator {
+            StateEstimator::Sensor => Ok(Self),
+            StateEstimator::Model { .. } => Err(ModelObserverConfigError::NotStored),
+        }
+    }
+    #[inline(always)]
+    fn get(&self) -> Option<&ModelObservers<N>> {
+        None
+    }
+    #[inline(always)]
+    fn get_mut(&mut self) -> Option<&mut ModelObservers<N>> {
+        None
     }
 }
