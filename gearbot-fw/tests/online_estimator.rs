@@ -17,6 +17,7 @@ use gearbot_fw::control::{
 };
 use gearbot_fw::hal::SensorErrorKind;
 use gearbot_fw::hal::{ActuatorErrorKind, Applied, JointActuator, JointSensor, JointState};
+use gearbot_fw::sensing::{ModelObservers, NoModelObservers, ObserverStorage};
 use gearbot_fw::trajectory::{JointMove, Profile};
 use gearbot_fw::{Controller, ControllerConfig, SafetyState};
 use std::cell::RefCell;
@@ -297,6 +298,18 @@ impl JointActuator for Drive {
 const Q_A: [f32; 2] = [0.2, 0.9];
 const Q_B: [f32; 2] = [1.3, -0.5];
 
+/// A controller without room for model observers (it uses the sensor
+/// estimator here, as the default one does) runs the same closed loop,
+/// online estimator included, bit for bit.
+#[test]
+fn without_model_observer_storage_the_loop_is_identical() {
+    let mode = Some(OnlineMode::Adapt);
+    let full = run(mode, 2.0, true, None);
+    let lean = run_in::<NoModelObservers>(mode, 2.0, true, None);
+    assert_eq!(full.taus, lean.taus);
+    assert_eq!(full.state, lean.state);
+}
+
 fn online_config() -> OnlineConfig {
     OnlineConfig::adapt(
         Payload {
@@ -325,12 +338,22 @@ struct Outcome {
 /// hold at Q_A with `moving` false); the controller's model has neither the
 /// payload nor friction.
 fn run(mode: Option<OnlineMode>, seconds: f64, moving: bool, nan_from: Option<usize>) -> Outcome {
+    run_in::<Option<ModelObservers<2>>>(mode, seconds, moving, nan_from)
+}
+
+/// [`run`] with the controller's model-observer storage `O`.
+fn run_in<O: ObserverStorage<2>>(
+    mode: Option<OnlineMode>,
+    seconds: f64,
+    moving: bool,
+    nan_from: Option<usize>,
+) -> Outcome {
     let plant = Rc::new(RefCell::new(Plant::new(Q_A.map(f64::from))));
     plant.borrow_mut().nan_from = nan_from;
     let mut sensors = [Sensor(plant.clone(), 0), Sensor(plant.clone(), 1)];
     let mut drives = [Drive(plant.clone(), 0), Drive(plant.clone(), 1)];
     let model = planar_2r::<f32>(3).unwrap();
-    let mut ctrl: Controller<2> = Controller::new(ControllerConfig::computed_torque(
+    let mut ctrl: Controller<2, 8, 8, O> = Controller::new(ControllerConfig::computed_torque(
         model,
         PERIOD as f32,
         30.0,

@@ -4,6 +4,7 @@
 use super::controller::Controller;
 use super::rls::{Rls, RowOutcome};
 use super::SafetyState;
+use crate::sensing::ObserverStorage;
 use gearbot_core::algorithm::payload_regressor;
 use gearbot_core::model::Payload;
 use gearbot_core::{Data, Friction};
@@ -251,9 +252,9 @@ impl<const N: usize, const P: usize> OnlineEstimator<N, P> {
     /// # Errors
     /// [`OnlineConfigError::ParameterCount`] unless `P = 1 + 2 N`;
     /// [`OnlineConfigError::Field`] naming a field out of its range.
-    pub fn new<const Q: usize, const L: usize>(
+    pub fn new<const Q: usize, const L: usize, O: ObserverStorage<N>>(
         config: OnlineConfig,
-        controller: &Controller<N, Q, L>,
+        controller: &Controller<N, Q, L, O>,
     ) -> Result<Self, OnlineConfigError> {
         if P != 1 + 2 * N {
             return Err(OnlineConfigError::ParameterCount);
@@ -356,9 +357,9 @@ impl<const N: usize, const P: usize> OnlineEstimator<N, P> {
     /// it commanded (`StepStatus::tau`, or the drives' own report of what
     /// they applied). Never panics, never allocates; with
     /// [`OnlineMode::Off`] it returns at once.
-    pub fn update<const Q: usize, const L: usize>(
+    pub fn update<const Q: usize, const L: usize, O: ObserverStorage<N>>(
         &mut self,
-        controller: &mut Controller<N, Q, L>,
+        controller: &mut Controller<N, Q, L, O>,
         applied_torque: &[f32; N],
     ) -> OnlineStatus {
         let mut status = OnlineStatus::default();
@@ -441,9 +442,9 @@ impl<const N: usize, const P: usize> OnlineEstimator<N, P> {
 
     /// Builds each joint's row from the filtered signals and feeds the
     /// informative ones to the least squares.
-    fn estimate_from<const Q: usize, const L: usize>(
+    fn estimate_from<const Q: usize, const L: usize, O: ObserverStorage<N>>(
         &mut self,
-        controller: &Controller<N, Q, L>,
+        controller: &Controller<N, Q, L, O>,
         (q, qd, qdd, tau): (&[f32; N], &[f32; N], &[f32; N], &[f32; N]),
         status: &mut OnlineStatus,
     ) {
@@ -483,9 +484,9 @@ impl<const N: usize, const P: usize> OnlineEstimator<N, P> {
     /// Moves the controller's model towards the estimate, at most
     /// `upper / ramp_time` per second per parameter; returns whether it
     /// changed.
-    fn apply<const Q: usize, const L: usize>(
+    fn apply<const Q: usize, const L: usize, O: ObserverStorage<N>>(
         &mut self,
-        controller: &mut Controller<N, Q, L>,
+        controller: &mut Controller<N, Q, L, O>,
     ) -> bool {
         self.apply_countdown = self.apply_countdown.saturating_sub(1);
         if self.apply_countdown > 0 {
