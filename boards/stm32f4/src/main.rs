@@ -81,19 +81,19 @@ use embedded_hal::delay::DelayNs;
 use embedded_hal::digital::{ErrorType as PinErrorType, InputPin};
 use embedded_hal::spi::{ErrorKind as SpiErrorKind, ErrorType as SpiErrorType, SpiBus};
 use embedded_hal_bus::spi::ExclusiveDevice;
-use gearbot_core::model::Range;
-use gearbot_core::presets;
 use gearbot_fw::control::{PowerUp, Stage};
 use gearbot_fw::drivers::as5047p::COUNTS_PER_REV;
 use gearbot_fw::drivers::{
     As5047p, Braked, FaultInput, Level, MotorConfig, MotorDriver, MotorElectrical,
     QuadratureEncoder,
 };
-use gearbot_fw::hal::{Counter, JointSensor, JointState, SensorError, SensorErrorKind};
+use gearbot_fw::gearbot_core::model::Range;
+use gearbot_fw::gearbot_core::presets;
+use gearbot_fw::hal::Counter;
 use gearbot_fw::ik::{self, Elbow};
-use gearbot_fw::sensing::{JointEncoder, JointEncoderConfig, ObserverConfig, SpeedOutput};
+use gearbot_fw::sensing::{JointEncoder, JointEncoderConfig};
 use gearbot_fw::trajectory::{JointMove, Profile};
-use gearbot_fw::{Controller, ControllerConfig, SafetyState};
+use gearbot_fw::{Controller, ControllerConfig, Either, SafetyState};
 use stm32f4xx_hal::gpio::{Input, Output, Pin, PushPull};
 use stm32f4xx_hal::pac::{self, interrupt, Interrupt, SPI1, TIM1, TIM2, TIM4};
 use stm32f4xx_hal::prelude::*;
@@ -126,6 +126,19 @@ const SUPPLY_RANGE: Range<f32> = Range {
 /// about 2 700 cycles; a poll is a few cycles).
 const SPI_MAX_POLLS: u32 = 10_000;
 
+// lines: joint
+/// Motor constants of the drives (example values; measure yours).
+const ELECTRICAL: MotorElectrical = MotorElectrical {
+    torque_constant: 1.5,
+    back_emf_constant: 1.5,
+    resistance: 0.1,
+    supply_voltage: 48.0,
+    current_limit: 300.0,
+};
+/// Encoder speed observer bandwidth, rad/s.
+const OBSERVER_BANDWIDTH: f32 = 300.0;
+
+// lines: setup
 type OutPin<const P: char, const N: u8> = Pin<P, N, Output<PushPull>>;
 type Motor<const C: u8, const DIR: u8, const EN: u8> =
     MotorDriver<PwmChannel<TIM1, C>, OutPin<'E', DIR>, OutPin<'E', EN>>;
@@ -137,6 +150,7 @@ type Spi1 = ExclusiveDevice<BoundedSpi, OutPin<'A', 4>, embedded_hal_bus::spi::N
 type Encoder1 = JointEncoder<As5047p<Spi1, CycleDelay>>;
 type Encoder2 = JointEncoder<QuadratureEncoder<QeiCounter>>;
 
+// lines: glue
 /// TIM4 in encoder mode as gearbot-fw's [`Counter`].
 pub struct QeiCounter(Qei<TIM4>);
 
@@ -240,6 +254,7 @@ impl DelayNs for CycleDelay {
     }
 }
 
+// lines: setup
 /// The gate drivers' nFAULT (PE15, also TIM1's break input): active when
 /// the pin is low or TIM1 has latched a break (the flag stays set after a
 /// short pulse until the reset flow clears it).
@@ -262,83 +277,13 @@ impl InputPin for GateFault {
     }
 }
 
-/// The two joints' sensors in one array.
-pub enum Sensor {
-    /// Joint 1: AS5047P on SPI1.
-    Absolute(Encoder1),
-    /// Joint 2: quadrature on TIM4.
-    Quadrature(Encoder2),
-}
-
-impl JointSensor for Sensor {
-    type Error = SensorErrorKind;
-    fn read(&mut self) -> Result<JointState, SensorErrorKind> {
-        match self {
-            Sensor::Absolute(s) => s.read().map_err(|e| e.kind()),
-            Sensor::Quadrature(s) => s.read().map_err(|e| e.kind()),
-        }
-    }
-    fn homed(&self) -> bool {
-        match self {
-            Sensor::Absolute(s) => s.homed(),
-            Sensor::Quadrature(s) => s.homed(),
-        }
-    }
-    fn resolution(&self) -> Option<f32> {
-        match self {
-            Sensor::Absolute(s) => s.resolution(),
-            Sensor::Quadrature(s) => s.resolution(),
-        }
-    }
-}
-
-/// One of the two drives, so they fit one array.
-pub enum Drive {
-    /// Joint 1.
-    One(Drive1),
-    /// Joint 2.
-    Two(Drive2),
-}
-
-macro_rules! each_drive {
-    ($self:ident, $d:ident => $e:expr) => {
-        match $self {
-            Drive::One($d) => $e.map_err(|e| gearbot_fw::hal::ActuatorError::kind(&e)),
-            Drive::Two($d) => $e.map_err(|e| gearbot_fw::hal::ActuatorError::kind(&e)),
-        }
-    };
-}
-
-impl gearbot_fw::JointActuator for Drive {
-    type Error = gearbot_fw::hal::ActuatorErrorKind;
-    fn set_torque(&mut self, tau: f32, qd: f32) -> Result<gearbot_fw::hal::Applied, Self::Error> {
-        each_drive!(self, m => m.set_torque(tau, qd))
-    }
-    fn disable(&mut self) -> Result<(), Self::Error> {
-        each_drive!(self, m => m.disable())
-    }
-    fn engage_brake(&mut self) -> Result<(), Self::Error> {
-        each_drive!(self, m => m.engage_brake())
-    }
-    fn release_brake(&mut self) -> Result<(), Self::Error> {
-        each_drive!(self, m => m.release_brake())
-    }
-    fn driver_fault(&mut self) -> Result<bool, Self::Error> {
-        each_drive!(self, m => m.driver_fault())
-    }
-    fn set_supply_voltage(&mut self, volts: f32) {
-        match self {
-            Drive::One(m) => m.set_supply_voltage(volts),
-            Drive::Two(m) => m.set_supply_voltage(volts),
-        }
-    }
-}
-
 /// Everything the control interrupt owns.
 struct App {
     controller: Controller<2>,
-    sensors: [Sensor; 2],
-    drives: [Drive; 2],
+    /// One type per array (commissioning steps joint by joint over
+    /// arrays): the AS5047P joint is `Left`, the quadrature one `Right`.
+    sensors: [Either<Encoder1, Encoder2>; 2],
+    drives: [Either<Drive1, Drive2>; 2],
     tick: CounterHz<TIM2>,
     watchdog: IndependentWatchdog,
     button: Pin<'A', 0, Input>,
@@ -400,15 +345,6 @@ unsafe fn DefaultHandler(_irqn: i16) {
     safe_halt()
 }
 
-fn observer() -> ObserverConfig {
-    ObserverConfig {
-        bandwidth: 300.0,
-        damping: 1.0,
-        period: PERIOD,
-        output: SpeedOutput::Rate,
-    }
-}
-
 /// Brown-out reset at level 3 (about 2.8 V, the PAC's `BorLevel3`) unless
 /// the option bytes already say so (rewriting them wears the flash).
 fn set_brown_out_level(flash: &pac::FLASH) {
@@ -445,18 +381,12 @@ fn main() -> ! {
     let gpiob = dp.GPIOB.split(&mut rcc);
     let gpioe = dp.GPIOE.split(&mut rcc);
 
-    // Built from robot.toml at build time (src/robot.rs): read from flash,
-    // nothing computed at boot.
-    let model = robot::MODEL.clone();
-    // Motor constants of the drives (example values; measure yours).
-    let electrical = MotorElectrical {
-        torque_constant: 1.5,
-        back_emf_constant: 1.5,
-        resistance: 0.1,
-        supply_voltage: 48.0,
-        current_limit: 300.0,
-    };
-    let [c1, c2] = MotorConfig::all_from_model(&model, &[electrical; 2]);
+    // Controller: computed torque at 30 rad/s, from the model built from
+    // robot.toml at build time (src/robot.rs: read from flash, nothing
+    // computed at boot); the step deadline and the bus voltage checked.
+    let mut config = ControllerConfig::computed_torque(robot::MODEL.clone(), PERIOD, 30.0);
+    config.supervisor.deadline_ticks = Some(DEADLINE_CYCLES);
+    config.supervisor.supply_voltage = Some(SUPPLY_RANGE);
 
     // Drives: TIM1 CH1/CH2 at 20 kHz, sign-magnitude with direction/enable
     // pins; brakes engaged until the controller holds the arm.
@@ -475,6 +405,8 @@ fn main() -> ! {
             .bdtr()
             .modify(|_, w| w.bke().set_bit().bkp().clear_bit());
     }
+    // lines: joint
+    let [c1, c2] = MotorConfig::all_from_model(&config.model, &[ELECTRICAL; 2]);
     let (Ok(m1), Ok(m2)) = (
         MotorDriver::new(
             pwm1,
@@ -502,6 +434,7 @@ fn main() -> ! {
         Level::Low,
     );
 
+    // lines: setup
     // Joint 1: AS5047P (SPI mode 1, 16-bit frames, CS per frame).
     let spi = dp
         .SPI1
@@ -520,13 +453,14 @@ fn main() -> ! {
     let Ok(spi) = ExclusiveDevice::new_no_delay(BoundedSpi(spi), cs);
     let mut as5047p = As5047p::new(spi, CycleDelay);
     as5047p.wait_power_up();
-    let (Ok(cfg1), Ok(cfg2)) = (
-        JointEncoderConfig::from_model(&model, 0, COUNTS_PER_REV, observer()),
-        JointEncoderConfig::from_model(&model, 1, 4 * QUADRATURE_LINES, observer()),
-    ) else {
+    // lines: joint
+    // The observers run at the controller's period.
+    let encoder =
+        |j, counts| JointEncoderConfig::from_controller(&config, j, counts, OBSERVER_BANDWIDTH);
+    let (Ok(cfg1), Ok(cfg2)) = (encoder(0, COUNTS_PER_REV), encoder(1, 4 * QUADRATURE_LINES))
+    else {
         safe_halt()
     };
-    let noise = [cfg1.speed_noise(), cfg2.speed_noise()];
     let Ok(mut enc1) = JointEncoder::new(as5047p, cfg1) else {
         safe_halt()
     };
@@ -540,7 +474,10 @@ fn main() -> ! {
     if enc1.home_here().is_err() || enc2.home_here().is_err() {
         safe_halt()
     }
+    // Friction compensation sized from the encoders' speed noise.
+    config = config.with_speed_noise(&[cfg1.speed_noise(), cfg2.speed_noise()]);
 
+    // lines: setup
     // The control tick: started now (its interrupt stays masked until the
     // handoff) so that the controller can check its real period.
     let mut tick = dp.TIM2.counter_hz(&mut rcc);
@@ -548,14 +485,7 @@ fn main() -> ! {
         safe_halt()
     }
     let tick_period = timer_period(&tick, pac::TIM2::timer_clock(&rcc.clocks).raw());
-
-    // Controller: computed torque at 30 rad/s, friction compensation sized
-    // from the encoders' speed noise, the step deadline and the bus voltage
-    // checked; refused if TIM2 does not run at its period.
-    let mut config =
-        ControllerConfig::computed_torque(model, PERIOD, 30.0).with_speed_noise(&noise);
-    config.supervisor.deadline_ticks = Some(DEADLINE_CYCLES);
-    config.supervisor.supply_voltage = Some(SUPPLY_RANGE);
+    // Refused if TIM2 does not run at the controller's period.
     let Ok(controller) = Controller::<2>::new_for_timer(config, tick_period) else {
         safe_halt()
     };
@@ -582,8 +512,8 @@ fn main() -> ! {
         if let Ok(mut slot) = HANDOFF.borrow(cs).try_borrow_mut() {
             *slot = Some(App {
                 controller,
-                sensors: [Sensor::Absolute(enc1), Sensor::Quadrature(enc2)],
-                drives: [Drive::One(d1), Drive::Two(d2)],
+                sensors: [Either::Left(enc1), Either::Right(enc2)],
+                drives: [Either::Left(d1), Either::Right(d2)],
                 tick,
                 watchdog,
                 button: gpioa.pa0.into_input(),
@@ -616,6 +546,7 @@ fn timer_period(tick: &CounterHz<TIM2>, timer_clock_hz: u32) -> f32 {
     ticks as f32 / timer_clock_hz as f32
 }
 
+// lines: control
 /// The reset flow (button pressed while torque is off): clear the timer's
 /// break latch, main output back on, reset the controller; it re-arms after
 /// the next good reading. Refused (nothing changes) while nFAULT is low or

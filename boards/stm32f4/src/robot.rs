@@ -4,6 +4,10 @@
 // `spec::<T>()` and `SPEC_F64` are for host-side users of the module.
 #![allow(dead_code)]
 
+// The generated code names `gearbot_core`: gearbot-fw's re-export, so the
+// board needs no gearbot-core dependency of its own.
+use gearbot_fw::gearbot_core;
+
 include!(concat!(env!("OUT_DIR"), "/robot.rs"));
 
 // The board's move and inverse kinematics are the planar two-link arm's.
