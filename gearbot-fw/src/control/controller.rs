@@ -768,10 +768,10 @@ impl<const N: usize, const Q: usize, const L: usize, O: ObserverStorage<N>> Cont
     /// call (gravity PD), plus O(N). Measured on the emulated Cortex-M4F
     /// (`scripts/target.sh qemu`, libm trig, mean over a closed-loop move,
     /// the demo's drivers and mock SPI/counter/PWM included): planar 2R
-    /// 1 993 instructions, of which 440 are inverse dynamics; PUMA 560
-    /// 7 114, of which 2 751 are the dynamics stage (inverse dynamics with
-    /// the controller's friction), 2 359 the sense stage (six AS5047P reads
-    /// at 350, 168 of each the mock SPI) and 789 the actuate stage (six
+    /// 2 035 instructions, of which 546 are the dynamics stage; PUMA 560
+    /// 7 126, of which 2 770 are the dynamics stage (inverse dynamics with
+    /// the controller's friction), 2 350 the sense stage (six AS5047P reads
+    /// at 350, 168 of each the mock SPI) and 834 the actuate stage (six
     /// motor commands at 120, mock PWM and pins included). The split by
     /// [`StepStage`] is [`step_with_probe`](Self::step_with_probe)'s (`stage_*`
     /// in `ci/expected/qemu-icount.txt`, which holds the current figures).
