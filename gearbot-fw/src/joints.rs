@@ -92,6 +92,30 @@ impl SensorReading {
     }
 }
 
+/// A reading taken earlier, read back: `read` returns the stored `state`,
+/// `homed` and `resolution` the stored fields. So `[SensorReading; N]` is
+/// a [`JointSensors<N>`]: a board that senses asynchronously
+/// (`JointEncoder::sense_async`) passes its readings of this period to
+/// what takes sensors, e.g. [`PowerUp::step`](crate::control::PowerUp::step)
+/// or [`Commissioning::step`](crate::control::Commissioning::step). Read it
+/// once per period, with a fresh reading each period (read twice, it
+/// returns the same sample).
+impl JointSensor for SensorReading {
+    type Error = SensorErrorKind;
+    #[inline(always)]
+    fn read(&mut self) -> Result<JointState, SensorErrorKind> {
+        self.state
+    }
+    #[inline(always)]
+    fn homed(&self) -> bool {
+        self.homed
+    }
+    #[inline(always)]
+    fn resolution(&self) -> Option<f32> {
+        self.resolution
+    }
+}
+
 /// The `N` joint sensors of a controller, addressed by joint index
 /// `0..N`. Implemented for `[S; N]` and for tuples of 1 to 8
 /// [`JointSensor`]s; you need not implement it yourself (you may, e.g. for

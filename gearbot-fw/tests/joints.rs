@@ -5,9 +5,10 @@
 //! joints are passed, and whether the step is one call or
 //! `sense`/`compute`/`actuate`.
 
-use gearbot_core::algorithm::forward_dynamics;
+use gearbot_core::algorithm::{crba, forward_dynamics, nonlinear_effects};
 use gearbot_core::presets::planar_2r;
 use gearbot_core::{CoulombModel, Data, Model};
+use gearbot_fw::control::{CommandError, PowerUp, Stage};
 use gearbot_fw::drivers::QuadratureEncoder;
 use gearbot_fw::hal::{
     ActuatorErrorKind, Applied, Counter, JointActuator, MotorEncoder, SensorErrorKind,
@@ -29,6 +30,10 @@ struct Plant {
     q: [f64; 2],
     qd: [f64; 2],
     tau: [f64; 2],
+    /// Disabled (braked) joints stand still: a stiff brake, the other
+    /// joint's dynamics as if this one moved freely (close enough at the
+    /// small speeds of a commissioning check).
+    held: [bool; 2],
 }
 
 impl Plant {
@@ -39,6 +44,7 @@ impl Plant {
             q: [0.0; 2],
             qd: [0.0; 2],
             tau: [0.0; 2],
+            held: [false; 2],
         }
     }
 
@@ -46,20 +52,44 @@ impl Plant {
     fn advance(&mut self) {
         let h = f64::from(PERIOD) / SUBSTEPS as f64;
         for _ in 0..SUBSTEPS {
-            let a = *forward_dynamics(
-                &self.model,
-                &mut self.data,
-                &self.q,
-                &self.qd,
-                &self.tau,
-                CoulombModel::Off,
-            )
-            .unwrap();
-            for ((q, qd), a) in self.q.iter_mut().zip(self.qd.iter_mut()).zip(a) {
-                *qd += h * a;
+            let a = self.acceleration();
+            for (((q, qd), a), held) in self
+                .q
+                .iter_mut()
+                .zip(self.qd.iter_mut())
+                .zip(a)
+                .zip(self.held)
+            {
+                *qd = if held { 0.0 } else { *qd + h * a };
                 *q += h * *qd;
             }
         }
+    }
+
+    /// The joint accelerations; with a joint held, the other's is that of
+    /// the chain with the held joint locked (`(τ − b) / M` of its own row).
+    fn acceleration(&mut self) -> [f64; 2] {
+        let free = match self.held {
+            [false, false] => {
+                return *forward_dynamics(
+                    &self.model,
+                    &mut self.data,
+                    &self.q,
+                    &self.qd,
+                    &self.tau,
+                    CoulombModel::Off,
+                )
+                .unwrap()
+            }
+            [true, false] => 1,
+            [false, true] => 0,
+            [true, true] => return [0.0; 2],
+        };
+        let m = crba(&self.model, &mut self.data, &self.q)[free][free];
+        let bias = nonlinear_effects(&self.model, &mut self.data, &self.q, &self.qd)[free];
+        let mut a = [0.0; 2];
+        a[free] = (self.tau[free] - bias) / m;
+        a
     }
 
     fn motor_counts(&self, joint: usize, counts_per_rev: u32) -> i64 {
@@ -104,19 +134,23 @@ impl MotorEncoder for SimAbsolute {
 type Quad = JointEncoder<QuadratureEncoder<SimCounter>>;
 type Abs = JointEncoder<SimAbsolute>;
 
-/// An ideal torque source.
+/// An ideal torque source; disabled, it holds its joint (see `Plant::held`).
 struct SimDrive(Shared, usize);
 impl JointActuator for SimDrive {
     type Error = ActuatorErrorKind;
     fn set_torque(&mut self, tau: f32, _qd: f32) -> Result<Applied, Self::Error> {
-        self.0.borrow_mut().tau[self.1] = f64::from(tau);
+        let mut plant = self.0.borrow_mut();
+        plant.tau[self.1] = f64::from(tau);
+        plant.held[self.1] = false;
         Ok(Applied {
             torque: tau,
             saturation: Default::default(),
         })
     }
     fn disable(&mut self) -> Result<(), Self::Error> {
-        self.0.borrow_mut().tau[self.1] = 0.0;
+        let mut plant = self.0.borrow_mut();
+        plant.tau[self.1] = 0.0;
+        plant.held[self.1] = true;
         Ok(())
     }
 }
@@ -543,4 +577,126 @@ fn commissioned<const N: usize>(mut ctl: Controller<N>) -> Controller<N> {
         ctl.set_commissioned(gearbot_fw::control::Commissioned::restored(j as u8));
     }
     ctl
+}
+
+/// Power-up from a fresh (uncommissioned) controller: `PowerUp` stepped
+/// once per period, the sensors passed as `sense` gives them: the joints
+/// themselves, or this period's readings (`[SensorReading; 2]`, as an
+/// async board passes them). Returns the controller once armed, the stages
+/// seen, and the plant's final position.
+fn power_up<S: JointSensors<2>, A: JointActuators<2>>(
+    plant: &Shared,
+    sensors: &mut S,
+    drives: &mut A,
+    readings: bool,
+) -> (Controller<2>, Vec<Stage>) {
+    let mut ctl: Controller<2> = Controller::new(config()).unwrap();
+    ctl.step(sensors, drives, 0);
+    assert_eq!(ctl.arm(), Err(CommandError::NotCommissioned(0)));
+    let mut pu = PowerUp::new(&ctl).unwrap();
+    let mut stages = Vec::new();
+    // At most 2 joints · 2 halves · 0.5 s, plus the settle time.
+    for _ in 0..2_100 {
+        let stage = if readings {
+            let mut r: [SensorReading; 2] = ctl.sense(sensors);
+            pu.step(&mut ctl, &mut r, drives, None)
+        } else {
+            pu.step(&mut ctl, sensors, drives, None)
+        };
+        plant.borrow_mut().advance();
+        stages.push(stage);
+        if matches!(stage, Stage::Armed | Stage::Refused(_)) {
+            break;
+        }
+    }
+    (ctl, stages)
+}
+
+/// After power-up: a move, stepped from readings, must track.
+fn track_after_power_up<S: JointSensors<2>, A: JointActuators<2>>(
+    plant: &Shared,
+    ctl: &mut Controller<2>,
+    sensors: &mut S,
+    drives: &mut A,
+) -> StepStatus<2> {
+    let start = plant.borrow().q.map(|q| q as f32);
+    ctl.push_move(JointMove {
+        target: [start[0] + 0.5, start[1] - 0.3],
+        duration: 0.4,
+        profile: Profile::ZeroJerk,
+    })
+    .unwrap();
+    let mut last = None;
+    for _ in 0..600 {
+        let readings = ctl.sense(sensors);
+        let computed = ctl.compute(&readings, drives, 0);
+        last = Some(ctl.actuate(drives, computed));
+        plant.borrow_mut().advance();
+    }
+    last.unwrap()
+}
+
+#[test]
+fn power_up_commissions_and_arms_a_tuple_of_mixed_joints() {
+    let p = Rc::new(RefCell::new(Plant::new()));
+    let mut sensors = (abs(&p, 0), quad(&p, 1));
+    let mut drives = (SimDrive(p.clone(), 0), braked(&p, 1));
+    let (mut ctl, stages) = power_up(&p, &mut sensors, &mut drives, false);
+    assert_eq!(stages.last(), Some(&Stage::Armed), "{:?}", stages.last());
+    // Both joints were tested, in order, then the settle steps.
+    assert!(stages.contains(&Stage::Commissioning(0)));
+    assert!(stages.contains(&Stage::Commissioning(1)));
+    assert!(stages.contains(&Stage::Arming));
+    assert_eq!(ctl.state(), SafetyState::Running);
+    let status = track_after_power_up(&p, &mut ctl, &mut sensors, &mut drives);
+    assert_eq!(status.state, SafetyState::Running, "{:?}", status.faults);
+    assert!(
+        status.error.iter().all(|e| e.abs() < 2e-3),
+        "{:?}",
+        status.error
+    );
+    assert!(!drives.1.brake_engaged);
+}
+
+#[test]
+fn power_up_from_readings_matches_power_up_from_the_sensors() {
+    let direct = {
+        let p = Rc::new(RefCell::new(Plant::new()));
+        let mut s = (abs(&p, 0), quad(&p, 1));
+        let mut d = (SimDrive(p.clone(), 0), braked(&p, 1));
+        let (_, stages) = power_up(&p, &mut s, &mut d, false);
+        let q = p.borrow().q;
+        (stages, q)
+    };
+    let p = Rc::new(RefCell::new(Plant::new()));
+    let mut s = (abs(&p, 0), quad(&p, 1));
+    let mut d = (SimDrive(p.clone(), 0), braked(&p, 1));
+    let (mut ctl, stages) = power_up(&p, &mut s, &mut d, true);
+    assert_eq!(stages.last(), Some(&Stage::Armed), "{:?}", stages.last());
+    // Each period reads each sensor once either way: the same run, bit for
+    // bit (the test moved the joints: the plant is not at its start).
+    assert_eq!(stages, direct.0);
+    assert_eq!(p.borrow().q, direct.1);
+    assert_ne!(direct.1, [0.0; 2]);
+    let status = track_after_power_up(&p, &mut ctl, &mut s, &mut d);
+    assert_eq!(status.state, SafetyState::Running, "{:?}", status.faults);
+}
+
+#[test]
+fn a_reading_reads_back_what_it_holds() {
+    let state = JointState {
+        position: 0.25,
+        velocity: -1.5,
+    };
+    let mut r = SensorReading {
+        state: Ok(state),
+        homed: false,
+        resolution: Some(1e-3),
+    };
+    assert_eq!(JointSensor::read(&mut r), Ok(state));
+    assert!(!r.homed());
+    assert_eq!(r.resolution(), Some(1e-3));
+    let mut readings = [r, SensorReading::failed(SensorErrorKind::Counter)];
+    assert_eq!(readings.read_joint(0), r);
+    assert_eq!(readings.read_joint(1).state, Err(SensorErrorKind::Counter));
 }

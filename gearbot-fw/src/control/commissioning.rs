@@ -33,7 +33,8 @@
 
 use super::controller::Controller;
 use super::{CommandError, SafetyState};
-use crate::hal::{JointActuator, JointSensor, JointState};
+use crate::hal::{ActuatorErrorKind, Applied, JointActuator, JointSensor, JointState};
+use crate::joints::{JointActuators, JointSensors};
 use gearbot_core::model::JointKind;
 use gearbot_core::Model;
 
@@ -270,6 +271,46 @@ fn off<A: JointActuator>(actuator: &mut A) {
     let _ = actuator.disable();
 }
 
+/// Joint `joint` of a [`JointActuators`] as one [`JointActuator`], so the
+/// multi-joint checks reuse [`PolarityCheck::advance`] on arrays and tuples
+/// alike.
+struct OneDrive<'a, A, const N: usize> {
+    drives: &'a mut A,
+    joint: usize,
+}
+
+impl<A: JointActuators<N>, const N: usize> JointActuator for OneDrive<'_, A, N> {
+    type Error = ActuatorErrorKind;
+    fn set_torque(&mut self, tau: f32, qd: f32) -> Result<Applied, ActuatorErrorKind> {
+        self.drives.set_torque(self.joint, tau, qd)
+    }
+    fn disable(&mut self) -> Result<(), ActuatorErrorKind> {
+        self.drives.disable(self.joint)
+    }
+    fn engage_brake(&mut self) -> Result<(), ActuatorErrorKind> {
+        self.drives.engage_brake(self.joint)
+    }
+    fn release_brake(&mut self) -> Result<(), ActuatorErrorKind> {
+        self.drives.release_brake(self.joint)
+    }
+    fn set_supply_voltage(&mut self, volts: f32) {
+        self.drives.set_supply_voltage(self.joint, volts);
+    }
+    fn driver_fault(&mut self) -> Result<bool, ActuatorErrorKind> {
+        self.drives.driver_fault(self.joint)
+    }
+}
+
+/// Brakes and disables every joint of `drives` but `except` (`None`: all).
+fn off_all<A: JointActuators<N>, const N: usize>(drives: &mut A, except: Option<usize>) {
+    for joint in (0..N).filter(|&j| Some(j) != except) {
+        off(&mut OneDrive {
+            drives: &mut *drives,
+            joint,
+        });
+    }
+}
+
 /// The test of every joint, as [`Commissioning`] runs it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CommissioningConfig<const N: usize> {
@@ -407,17 +448,17 @@ impl<const N: usize> Commissioning<N> {
     pub fn step<S, A, const Q: usize, const L: usize>(
         &mut self,
         ctl: &mut Controller<N, Q, L>,
-        sensors: &mut [S; N],
-        actuators: &mut [A; N],
+        sensors: &mut S,
+        actuators: &mut A,
     ) -> Result<Progress, CommissioningError>
     where
-        S: JointSensor,
-        A: JointActuator,
+        S: JointSensors<N>,
+        A: JointActuators<N>,
     {
         let result = self.try_step(ctl, sensors, actuators);
         if !matches!(result, Ok(Progress::Testing(_))) {
             self.check = None;
-            actuators.iter_mut().for_each(off);
+            off_all(actuators, None);
         }
         result
     }
@@ -425,12 +466,12 @@ impl<const N: usize> Commissioning<N> {
     fn try_step<S, A, const Q: usize, const L: usize>(
         &mut self,
         ctl: &mut Controller<N, Q, L>,
-        sensors: &mut [S; N],
-        actuators: &mut [A; N],
+        sensors: &mut S,
+        actuators: &mut A,
     ) -> Result<Progress, CommissioningError>
     where
-        S: JointSensor,
-        A: JointActuator,
+        S: JointSensors<N>,
+        A: JointActuators<N>,
     {
         if let Some(failed) = self.failed {
             return Ok(failed);
@@ -440,10 +481,10 @@ impl<const N: usize> Commissioning<N> {
         }
         let mut q = [0.0f32; N];
         let mut tested = None;
-        for (j, (s, x)) in sensors.iter_mut().zip(q.iter_mut()).enumerate() {
+        for (j, x) in q.iter_mut().enumerate() {
             // `!(finite)`: a NaN reading fails here, not later as a NaN
             // holding torque.
-            let state = match s.read() {
+            let state = match sensors.read_joint(j).state {
                 Ok(st) if st.position.is_finite() & st.velocity.is_finite() => st,
                 _ => return Err(CommissioningError::Sensor(j as u8)),
             };
@@ -452,7 +493,7 @@ impl<const N: usize> Commissioning<N> {
                 tested = Some(state);
             }
         }
-        let (Some(state), Some(actuator)) = (tested, actuators.get_mut(self.joint)) else {
+        let Some(state) = tested else {
             return Ok(Progress::Done);
         };
         let joint = self.joint as u8;
@@ -470,12 +511,12 @@ impl<const N: usize> Commissioning<N> {
                     .insert(PolarityCheck::new(torque, self.steps, min_motion)?.with_hold(hold)?)
             }
         };
-        let verdict = check.advance(state, actuator, joint)?;
-        for (j, a) in actuators.iter_mut().enumerate() {
-            if j != self.joint {
-                off(a);
-            }
-        }
+        let mut tested = OneDrive {
+            drives: &mut *actuators,
+            joint: self.joint,
+        };
+        let verdict = check.advance(state, &mut tested, joint)?;
+        off_all(actuators, Some(self.joint));
         match verdict {
             Polarity::Pending => Ok(Progress::Testing(joint)),
             Polarity::Correct => {
@@ -546,6 +587,23 @@ pub enum Stage {
 /// until [`Stage::Armed`]: the commissioning check of every joint
 /// ([`Commissioning`], the joints move a little), then disarmed steps for
 /// [`POWER_UP_SETTLE`], then [`Controller::arm`].
+///
+/// It takes the sensors and drives [`Controller::step`] takes: arrays or
+/// tuples ([`JointSensors`], [`JointActuators`]). A board that senses
+/// asynchronously (`JointEncoder::sense_async`, then
+/// [`Controller::compute`] + [`Controller::actuate`]) passes this period's
+/// readings, an array of [`SensorReading`](crate::joints::SensorReading):
+/// a reading is a [`JointSensor`] that returns what it holds.
+///
+/// ```ignore
+/// let mut readings = sense(&mut encoders).await; // [SensorReading; N]
+/// if power_up.stage() == Stage::Armed {
+///     let computed = ctl.compute(&readings, &mut drives, ticks);
+///     ctl.actuate(&mut drives, computed);
+/// } else {
+///     power_up.step(&mut ctl, &mut readings, &mut drives, None);
+/// }
+/// ```
 #[derive(Clone, Copy, Debug)]
 pub struct PowerUp<const N: usize> {
     commissioning: Commissioning<N>,
@@ -592,13 +650,13 @@ impl<const N: usize> PowerUp<N> {
     pub fn step<S, A, const Q: usize, const L: usize>(
         &mut self,
         ctrl: &mut Controller<N, Q, L>,
-        sensors: &mut [S; N],
-        drives: &mut [A; N],
+        sensors: &mut S,
+        drives: &mut A,
         supply: Option<f32>,
     ) -> Stage
     where
-        S: JointSensor,
-        A: JointActuator,
+        S: JointSensors<N>,
+        A: JointActuators<N>,
     {
         self.stage = match self.stage {
             Stage::Armed => Stage::Armed,
