@@ -32,8 +32,12 @@
 //! Safety: the IWDG (5 ms) is fed only after a step that met its deadline;
 //! a panic or fault turns TIM1's outputs off and waits for it. The step's
 //! fault handling (torque off, brakes engaged) is the library's. Start-up:
-//! the arm rests at its joint zero; both encoders are homed there, the
-//! controller arms on the first good reading and moves to [`app::TARGET`].
+//! the arm rests at its joint zero; both encoders are homed there, then
+//! `control` runs power-up (`PowerUp`): each joint's polarity check, the
+//! other braked; a joint that moves the wrong way leaves the controller
+//! disarmed for good. Once both have passed it arms and moves to
+//! [`app::TARGET`]; after a fault reset it re-arms at the next good reading
+//! (the commissioning is kept).
 #![no_std]
 #![no_main]
 
@@ -86,6 +90,7 @@ mod app {
     use cortex_m::peripheral::DWT;
     use embedded_hal_bus::spi::AtomicDevice;
     use embedded_hal_bus::util::AtomicCell;
+    use gearbot_fw::control::{PowerUp, Stage};
     use gearbot_fw::drivers::as5047p::COUNTS_PER_REV;
     use gearbot_fw::drivers::{As5047p, Braked, Level, MotorConfig, MotorDriver, MotorElectrical};
     use gearbot_fw::sensing::{JointEncoder, JointEncoderConfig};
@@ -131,6 +136,8 @@ mod app {
         tick: CounterHz<TIM2>,
         watchdog: IndependentWatchdog,
         button: Pin<'A', 0, Input>,
+        /// Commissioning and the first arm; [`Stage::Armed`] from then on.
+        power_up: PowerUp<N>,
     }
 
     // lines: joint
@@ -238,6 +245,9 @@ mod app {
         let Ok(controller) = Controller::new(config) else {
             safe_halt()
         };
+        let Ok(power_up) = PowerUp::new(&controller) else {
+            safe_halt()
+        };
         let controller = cx.local.controller.write(controller);
 
         // Reset button on EXTI0 (rising edge).
@@ -264,29 +274,34 @@ mod app {
                 tick,
                 watchdog,
                 button,
+                power_up,
             },
         )
     }
 
     // lines: control
-    /// The control step, every TIM2 update: arms on the first good reading
-    /// (start-up and after a reset) and queues the demo move once.
+    /// The control step, every TIM2 update: power-up until armed, then the
+    /// controller's step; re-arms on the first good reading after a reset
+    /// and queues the demo move once.
     #[task(binds = TIM2, priority = 2, shared = [controller], local = [encoders, drives, tick,
-           watchdog, last_cycles: u32 = 0, target: Option<[f32; N]> = Some(TARGET)])]
+           watchdog, power_up, last_cycles: u32 = 0, target: Option<[f32; N]> = Some(TARGET)])]
     fn control(mut cx: control::Context) {
         let l = cx.local;
         l.tick.clear_flags(Flag::Update);
         let start = DWT::cycle_count();
         cx.shared.controller.lock(|c| {
-            let status = c.step(l.encoders, l.drives, *l.last_cycles);
-            if status.state == SafetyState::Disarmed && c.arm().is_ok() {
-                if let Some(target) = l.target.take() {
-                    let _ = c.push_move(JointMove {
-                        target,
-                        duration: 2.0,
-                        profile: Profile::ZeroJerk,
-                    });
-                }
+            let armed = if l.power_up.stage() == Stage::Armed {
+                let status = c.step(l.encoders, l.drives, *l.last_cycles);
+                status.state == SafetyState::Disarmed && c.arm().is_ok()
+            } else {
+                l.power_up.step(c, l.encoders, l.drives, None) == Stage::Armed
+            };
+            if let (true, Some(target)) = (armed, l.target.take()) {
+                let _ = c.push_move(JointMove {
+                    target,
+                    duration: 2.0,
+                    profile: Profile::ZeroJerk,
+                });
             }
         });
         *l.last_cycles = DWT::cycle_count().wrapping_sub(start);

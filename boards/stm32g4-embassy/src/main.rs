@@ -33,8 +33,10 @@
 //! a panic or fault turns TIM1/TIM8's outputs off and waits for it. The
 //! step's fault handling (torque off, brakes engaged) is the library's.
 //! Start-up: the arm rests at its joint zero; the control task homes every
-//! encoder there, then starts the watchdog; the controller arms on the
-//! first good reading and moves to [`TARGET`].
+//! encoder there, then starts the watchdog and runs power-up (`PowerUp`,
+//! from each period's readings): every joint's polarity check, the others
+//! braked; a joint that moves the wrong way leaves the controller disarmed
+//! for good. Once every joint has passed it arms and moves to [`TARGET`].
 #![no_std]
 #![no_main]
 
@@ -56,6 +58,7 @@ use embassy_sync::blocking_mutex::raw::CriticalSectionRawMutex;
 use embassy_sync::mutex::Mutex;
 use embassy_time::{Delay, Duration, Instant, Ticker, Timer, TICK_HZ};
 use embedded_hal::pwm::SetDutyCycle;
+use gearbot_fw::control::{PowerUp, Stage};
 use gearbot_fw::drivers::as5047p::{COUNTS_PER_REV, POWER_UP_NS};
 use gearbot_fw::drivers::MotorElectrical;
 use gearbot_fw::drivers::{As5047pAsync, Braked, Level as Active, MotorConfig, MotorDriver};
@@ -63,7 +66,7 @@ use gearbot_fw::hal::SensorErrorKind;
 use gearbot_fw::joints::SensorReading;
 use gearbot_fw::sensing::{JointEncoder, JointEncoderConfig};
 use gearbot_fw::trajectory::{JointMove, Profile};
-use gearbot_fw::{Controller, ControllerConfig, SafetyState};
+use gearbot_fw::{Controller, ControllerConfig};
 use static_cell::StaticCell;
 
 /// Joints.
@@ -107,8 +110,8 @@ pub struct Rig {
     encoders: [Encoder; N],
     drives: Drives,
     watchdog: IndependentWatchdog<'static, IWDG>,
-    /// Arm at the next good reading (start-up).
-    arm_pending: bool,
+    /// Commissioning and the first arm; [`Stage::Armed`] from then on.
+    power_up: PowerUp<N>,
 }
 
 // `Rig` is `Send`, so the task could also be spawned on another executor
@@ -150,14 +153,17 @@ async fn control(rig: &'static mut Rig) {
     loop {
         ticker.next().await;
         let start = Instant::now().as_ticks();
-        let readings = sense(&mut rig.encoders).await;
-        let computed = rig
-            .controller
-            .compute(&readings, &mut rig.drives, last_ticks);
-        let status = rig.controller.actuate(&mut rig.drives, computed);
-        if status.state == SafetyState::Disarmed && rig.arm_pending && rig.controller.arm().is_ok()
+        let mut readings = sense(&mut rig.encoders).await;
+        if rig.power_up.stage() == Stage::Armed {
+            let computed = rig
+                .controller
+                .compute(&readings, &mut rig.drives, last_ticks);
+            rig.controller.actuate(&mut rig.drives, computed);
+        } else if rig
+            .power_up
+            .step(&mut rig.controller, &mut readings, &mut rig.drives, None)
+            == Stage::Armed
         {
-            rig.arm_pending = false;
             let m = JointMove {
                 target: TARGET,
                 duration: 2.0,
@@ -305,13 +311,14 @@ fn setup() -> Option<&'static mut Rig> {
 
     // lines: setup
     let controller = Controller::new(config.with_speed_noise(&noise)).ok()?;
+    let power_up = PowerUp::new(&controller).ok()?;
     let watchdog = IndependentWatchdog::new(p.IWDG, 5_000);
     Some(RIG.init(Rig {
         controller,
         encoders: encoders.into_array().ok()?,
         drives,
         watchdog,
-        arm_pending: true,
+        power_up,
     }))
 }
 
