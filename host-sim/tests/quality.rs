@@ -135,6 +135,71 @@ fn backlash_scenarios_stay_stable_and_quiet() {
     }
 }
 
+/// `gantry_backlash` with seed `seed`, its run `duration` s, and `extra`
+/// lines in `[control]`. The seed sets the encoders' mounting offsets (where
+/// the count edges fall) and so the state commissioning and the move leave.
+fn run_gantry_backlash(seed: u64, duration: f64, extra: &str) -> RunOutput {
+    let path = file("gantry_backlash");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let text: String = text
+        .lines()
+        .map(|l| match l {
+            _ if l.starts_with("seed = ") => format!("seed = {seed}"),
+            _ if l.starts_with("duration = 2.2") => format!("duration = {duration}"),
+            _ => l.to_string(),
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let text = text.replacen("[control]\n", &format!("[control]\n{extra}\n"), 1);
+    let r = Scenario::parse(&path, &text)
+        .and_then(|s| s.resolve(&path, &text))
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(r.scenario.seed, seed);
+    sim::run(&r, false).unwrap()
+}
+
+/// The worst joint's standstill chatter of a run, with its summary.
+fn worst_chatter(out: &RunOutput) -> (f64, String) {
+    let s = &out.summary;
+    assert!(s.first_fault.is_none(), "{}", s.text());
+    assert_eq!(s.final_state, SafetyState::Running, "{}", s.text());
+    let worst = s
+        .quality
+        .iter()
+        .map(|q| q.standstill_chatter)
+        .fold(0.0, f64::max);
+    (worst, s.text())
+}
+
+/// Open finding (see `scenarios/gantry_backlash.toml`): the gantry's rotary
+/// head holds quietly in its gear play from every start. Fails today:
+/// seeds 1 and 5 hunt at 4.1 % and 4.2 % of peak torque at the end of the
+/// shipped 2.2 s run (seeds 2, 3, 4: 0.12 %), and over a 6.2 s run the
+/// hunting comes and goes on every seed (seed 2 at 6.5 % near 5.5 s).
+/// Run with `--ignored` once the hold is fixed, then drop the `ignore`.
+#[test]
+#[ignore = "open finding: the gantry head hunts in its gear play (seeds 1 and 5 at 4 %)"]
+fn gantry_backlash_holds_quietly_from_every_start() {
+    for seed in 1..=5 {
+        let (worst, text) = worst_chatter(&run_gantry_backlash(seed, 2.2, ""));
+        assert!(worst <= 0.02, "seed {seed}: {text}");
+    }
+}
+
+/// Where the gantry head's hunting comes from: the model observer's
+/// disturbance estimate fed back into computed torque (an integral action,
+/// on by default). Without it the same scenario holds quietly from every
+/// start, and keeps holding over a 4 s rest (6.2 s run), where with it the
+/// hunting returns on seeds that were quiet at 2.2 s.
+#[test]
+fn gantry_backlash_holds_quietly_without_the_disturbance_feedback() {
+    for seed in 1..=5 {
+        let out = run_gantry_backlash(seed, 6.2, "disturbance_compensation = false");
+        let (worst, text) = worst_chatter(&out);
+        assert!(worst <= 0.02, "seed {seed}: {text}");
+    }
+}
+
 /// The model observer keeps computed torque stable where the tracking loop
 /// alone chatters on a compliant drive: the planar arm with backlash.
 #[test]
