@@ -160,6 +160,38 @@ fn at_rest_within_a_count_the_estimate_is_still() {
     }
 }
 
+/// At rest, a small acceleration the model predicts but the joint does not
+/// follow (a torque below one PWM count, or one that moves only the motor
+/// through the gear's play) does not wind the disturbance state up: the
+/// integral action that would otherwise build the torque until the joint
+/// jumps (a hunting hold). The same mismatch on a linear observer (no dead
+/// zone) is integrated.
+#[test]
+fn at_rest_a_sub_count_mismatch_does_not_wind_up_the_disturbance() {
+    let measured = quantize(100.0 * COUNT);
+    let a = 0.005f32; // rad/s²
+    let mut m = observer(30.0, (0.5 * COUNT) as f32);
+    m.update(measured);
+    m.set_acceleration(a);
+    for _ in 0..5000 {
+        let s = m.update(measured);
+        let off = f64::from(s.position - measured).abs();
+        assert!(off < COUNT, "{off} rad from the count");
+    }
+    assert_eq!(m.disturbance(), 0.0);
+    let mut lin = observer(30.0, 0.0);
+    lin.update(measured);
+    lin.set_acceleration(a);
+    for _ in 0..5000 {
+        lin.update(measured);
+    }
+    assert!(
+        (lin.disturbance() + a).abs() < 0.05 * a,
+        "{}",
+        lin.disturbance()
+    );
+}
+
 /// A failed read coasts on the model: with the acceleration known the
 /// prediction follows the motion without a measurement.
 #[test]

@@ -171,32 +171,20 @@ fn worst_chatter(out: &RunOutput) -> (f64, String) {
     (worst, s.text())
 }
 
-/// Open finding (see `scenarios/gantry_backlash.toml`): the gantry's rotary
-/// head holds quietly in its gear play from every start. Fails today:
-/// seeds 1 and 5 hunt at 4.1 % and 4.2 % of peak torque at the end of the
-/// shipped 2.2 s run (seeds 2, 3, 4: 0.12 %), and over a 6.2 s run the
-/// hunting comes and goes on every seed (seed 2 at 6.5 % near 5.5 s).
-/// Run with `--ignored` once the hold is fixed, then drop the `ignore`.
+/// The gantry's rotary head holds quietly in its gear play from every start
+/// (the seed sets the encoders' mounting offsets, so where the count edges
+/// fall and the state commissioning and the move leave), at the shipped
+/// 2.2 s and after a 4 s rest (6.2 s). Before the model observer's
+/// disturbance state stopped integrating sub-count mismatches at rest, the
+/// head hunted at about 4 % of its peak torque: seeds 1 and 5 at 2.2 s,
+/// every seed at some time of the longer rest.
 #[test]
-#[ignore = "open finding: the gantry head hunts in its gear play (seeds 1 and 5 at 4 %)"]
 fn gantry_backlash_holds_quietly_from_every_start() {
-    for seed in 1..=5 {
-        let (worst, text) = worst_chatter(&run_gantry_backlash(seed, 2.2, ""));
-        assert!(worst <= 0.02, "seed {seed}: {text}");
-    }
-}
-
-/// Where the gantry head's hunting comes from: the model observer's
-/// disturbance estimate fed back into computed torque (an integral action,
-/// on by default). Without it the same scenario holds quietly from every
-/// start, and keeps holding over a 4 s rest (6.2 s run), where with it the
-/// hunting returns on seeds that were quiet at 2.2 s.
-#[test]
-fn gantry_backlash_holds_quietly_without_the_disturbance_feedback() {
-    for seed in 1..=5 {
-        let out = run_gantry_backlash(seed, 6.2, "disturbance_compensation = false");
-        let (worst, text) = worst_chatter(&out);
-        assert!(worst <= 0.02, "seed {seed}: {text}");
+    for duration in [2.2, 6.2] {
+        for seed in 1..=5 {
+            let (worst, text) = worst_chatter(&run_gantry_backlash(seed, duration, ""));
+            assert!(worst <= 0.02, "seed {seed}, {duration} s: {text}");
+        }
     }
 }
 

@@ -129,8 +129,12 @@ impl ModelObserverConfig {
 /// ```text
 /// predict   θ⁻ = θ̂ + ω̂ T + ½ (a + d̂) T²      ω⁻ = ω̂ + (a + d̂) T      d⁻ = d̂
 /// innovate  ε  = θ_meas − θ⁻ ,  r = ε − clamp(ε, −h, h)
-/// correct   θ̂ = θ⁻ + l₁ r      ω̂ = ω⁻ + l₂ r      d̂ = d⁻ + l₃ r
+/// correct   θ̂ = θ⁻ + l₁ r      ω̂ = ω⁻ + l₂ r      d̂ = d⁻ + l₃ r_d
 /// ```
+///
+/// with `r_d = r`, except at rest (`|ω̂| < h ω_o`, too slow to cross the
+/// cell in one observer time constant), where `r_d = r − clamp(r, −h, h)`:
+/// see *The hold* below.
 ///
 /// the "current" form of a Luenberger observer on the double integrator
 /// with a constant-disturbance state (a linear extended-state observer).
@@ -159,6 +163,20 @@ impl ModelObserverConfig {
 /// truncates (the AS5047P's angle is floored to the count) leaves a
 /// constant half-count offset, which homing absorbs.
 ///
+/// # The hold
+///
+/// The disturbance state is an integral action. At rest a torque the model
+/// expects to move the joint may not move the link at all: it is below one
+/// PWM count, or it moves only the motor through the gear's play. The
+/// prediction then leaves the cell by a little every period, and `l₃ r`
+/// would wind `d̂` (and, with compensation, the torque) up until the motor
+/// slams through the play and launches the link across a count — a hunting
+/// limit cycle (the `gantry_backlash` scenario's rotary head: kicks of 4 %
+/// of its peak torque). So at rest `d̂` integrates only a prediction more
+/// than a further half count outside the cell, which a real load reaches
+/// (it moves the joint), a sub-count mismatch does not. Moving, and at
+/// `h = 0`, the observer is the linear one.
+///
 /// # Tuning
 ///
 /// [`ModelObserverConfig::recommended`] derives `ω_o` and `h` from the
@@ -167,7 +185,7 @@ impl ModelObserverConfig {
 ///
 /// Cost: about 20 `f32` operations per joint and period, no division, no
 /// branch but the dead zone's comparisons. Measured on the Cortex-M4F with
-/// [`ModelObservers`]' share of a step: 100 instructions for 2 joints, 285
+/// [`ModelObservers`]' share of a step: 131 instructions for 2 joints, 410
 /// for 6 (`scripts/target.sh qemu`, `model_observer_step_*` in
 /// `ci/expected/qemu-icount.txt`).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -187,6 +205,8 @@ pub struct ModelObserver {
     period: f32,
     half_period_sq: f32,
     dead_zone: f32,
+    /// `h ω_o`, rad/s (m/s): below it the joint is at rest for `d̂`.
+    rest_speed: f32,
 }
 
 impl ModelObserver {
@@ -232,6 +252,7 @@ impl ModelObserver {
             period,
             half_period_sq: 0.5 * period * period,
             dead_zone: h,
+            rest_speed: h * w,
         }
     }
 
@@ -277,7 +298,19 @@ impl ModelObserver {
         self.anchor = measured;
         self.offset = self.l1 * r - eps;
         self.velocity += dv + self.l2 * r;
-        self.disturbance += self.l3 * r;
+        // The disturbance's own innovation: at rest, only what lies more
+        // than a further half count outside the cell (see "The hold").
+        let slow = self.velocity.abs() < self.rest_speed;
+        let rd = if !slow {
+            r
+        } else if r > h {
+            r - h
+        } else if r < -h {
+            r + h
+        } else {
+            r * 0.0
+        };
+        self.disturbance += self.l3 * rd;
         self.state()
     }
 
