@@ -127,7 +127,7 @@ fn stored_types_are_send_and_sync() {
 /// The host (64-bit) sizes the crate docs' table gives, bytes.
 const TABLE: &[(&str, usize, usize)] = &[
     // (type, planar 2R / per joint, PUMA 560 N = 6)
-    ("Controller<N> (Q = 8, L = 8)", 2872, 7912),
+    ("Controller<N> (Q = 8, L = 8)", 2880, 7936),
     ("ControllerConfig<N>", 1440, 3992),
     ("StepStatus<N>", 24, 56),
     ("Computed<N>", 20, 36),
