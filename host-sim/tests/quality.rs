@@ -135,6 +135,59 @@ fn backlash_scenarios_stay_stable_and_quiet() {
     }
 }
 
+/// `gantry_backlash` with seed `seed`, its run `duration` s, and `extra`
+/// lines in `[control]`. The seed sets the encoders' mounting offsets (where
+/// the count edges fall) and so the state commissioning and the move leave.
+fn run_gantry_backlash(seed: u64, duration: f64, extra: &str) -> RunOutput {
+    let path = file("gantry_backlash");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let text: String = text
+        .lines()
+        .map(|l| match l {
+            _ if l.starts_with("seed = ") => format!("seed = {seed}"),
+            _ if l.starts_with("duration = 2.2") => format!("duration = {duration}"),
+            _ => l.to_string(),
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let text = text.replacen("[control]\n", &format!("[control]\n{extra}\n"), 1);
+    let r = Scenario::parse(&path, &text)
+        .and_then(|s| s.resolve(&path, &text))
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(r.scenario.seed, seed);
+    sim::run(&r, false).unwrap()
+}
+
+/// The worst joint's standstill chatter of a run, with its summary.
+fn worst_chatter(out: &RunOutput) -> (f64, String) {
+    let s = &out.summary;
+    assert!(s.first_fault.is_none(), "{}", s.text());
+    assert_eq!(s.final_state, SafetyState::Running, "{}", s.text());
+    let worst = s
+        .quality
+        .iter()
+        .map(|q| q.standstill_chatter)
+        .fold(0.0, f64::max);
+    (worst, s.text())
+}
+
+/// The gantry's rotary head holds quietly in its gear play from every start
+/// (the seed sets the encoders' mounting offsets, so where the count edges
+/// fall and the state commissioning and the move leave), at the shipped
+/// 2.2 s and after a 4 s rest (6.2 s). Before the model observer's
+/// disturbance state stopped integrating sub-count mismatches at rest, the
+/// head hunted at about 4 % of its peak torque: seeds 1 and 5 at 2.2 s,
+/// every seed at some time of the longer rest.
+#[test]
+fn gantry_backlash_holds_quietly_from_every_start() {
+    for duration in [2.2, 6.2] {
+        for seed in 1..=5 {
+            let (worst, text) = worst_chatter(&run_gantry_backlash(seed, duration, ""));
+            assert!(worst <= 0.02, "seed {seed}, {duration} s: {text}");
+        }
+    }
+}
+
 /// The model observer keeps computed torque stable where the tracking loop
 /// alone chatters on a compliant drive: the planar arm with backlash.
 #[test]
