@@ -31,7 +31,7 @@
 //! turns the model's negative way; only an outside reference — the
 //! operator watching the arm — can tell.)
 
-use super::controller::Controller;
+use super::controller::{Commissioned, Controller};
 use super::{CommandError, SafetyState};
 use crate::hal::{ActuatorErrorKind, Applied, JointActuator, JointSensor, JointState};
 use crate::joints::{JointActuators, JointSensors};
@@ -93,30 +93,6 @@ impl core::fmt::Display for CommissioningError {
     }
 }
 impl core::error::Error for CommissioningError {}
-
-/// Proof that one joint's wiring polarity was checked: the controller arms
-/// only once it holds one for every joint
-/// ([`Controller::set_commissioned`](crate::control::Controller::set_commissioned)).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[cfg_attr(feature = "defmt", derive(defmt::Format))]
-pub struct Commissioned {
-    joint: u8,
-}
-
-impl Commissioned {
-    /// The proof for `joint` (0-based) from stored settings: use it only
-    /// when a past check of this joint passed with the motor and encoder
-    /// invert settings now in force (e.g. a flag saved in flash together
-    /// with them, cleared whenever they change or the arm is rewired).
-    pub const fn restored(joint: u8) -> Self {
-        Self { joint }
-    }
-
-    /// The joint it is for (0-based).
-    pub const fn joint(self) -> u8 {
-        self.joint
-    }
-}
 
 /// Which half of a [`PolarityCheck`] is running.
 #[derive(Clone, Copy, Debug, PartialEq)]

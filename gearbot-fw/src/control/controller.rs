@@ -1,6 +1,5 @@
 //! The joint controller: one [`Controller::step`] per control period.
 
-use super::commissioning::Commissioned;
 use super::modes::ControlMode;
 use super::probe::{NoProbe, StepProbe, StepStage};
 use super::stop::StopRamp;
@@ -280,6 +279,33 @@ pub const DEFAULT_QUEUE: usize = 8;
 /// [`Controller::reference`] and the [`StepStatus`] instead), and a
 /// decimation `n` records every `n`-th step ([`ControllerConfig::telemetry`]).
 pub const DEFAULT_TELEMETRY: usize = 8;
+
+/// Proof that one joint's wiring polarity was checked: the controller arms
+/// only once it holds one for every joint ([`Controller::set_commissioned`]).
+/// A passed [`PolarityCheck`](super::PolarityCheck) (through
+/// [`Commissioning`](super::Commissioning)) gives one; defined here, beside
+/// the arm precondition it feeds, so the controller does not depend on the
+/// commissioning sequence.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Commissioned {
+    joint: u8,
+}
+
+impl Commissioned {
+    /// The proof for `joint` (0-based) from stored settings: use it only
+    /// when a past check of this joint passed with the motor and encoder
+    /// invert settings now in force (e.g. a flag saved in flash together
+    /// with them, cleared whenever they change or the arm is rewired).
+    pub const fn restored(joint: u8) -> Self {
+        Self { joint }
+    }
+
+    /// The joint it is for (0-based).
+    pub const fn joint(self) -> u8 {
+        self.joint
+    }
+}
 
 /// An `N`-joint controller with a queue of `Q` moves and `L` telemetry
 /// samples (defaults [`DEFAULT_QUEUE`], [`DEFAULT_TELEMETRY`]), keeping its

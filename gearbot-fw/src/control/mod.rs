@@ -9,12 +9,12 @@ mod rls;
 mod stop;
 
 pub use commissioning::{
-    dry_friction_bound, Commissioned, Commissioning, CommissioningConfig, CommissioningError,
-    Polarity, PolarityCheck, PowerUp, Progress, Refusal, Stage, POWER_UP_SETTLE,
+    dry_friction_bound, Commissioning, CommissioningConfig, CommissioningError, Polarity,
+    PolarityCheck, PowerUp, Progress, Refusal, Stage, POWER_UP_SETTLE,
 };
 pub use controller::{
-    CommandError, Computed, ConfigError, Controller, ControllerConfig, MoveError, SafetyState,
-    StepStatus, DEFAULT_FRICTION_SPEED_SCALE, DEFAULT_QUEUE, DEFAULT_TELEMETRY,
+    CommandError, Commissioned, Computed, ConfigError, Controller, ControllerConfig, MoveError,
+    SafetyState, StepStatus, DEFAULT_FRICTION_SPEED_SCALE, DEFAULT_QUEUE, DEFAULT_TELEMETRY,
     TIMER_PERIOD_TOLERANCE,
 };
 pub use estimator::{
