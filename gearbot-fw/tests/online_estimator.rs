@@ -8,6 +8,8 @@
 // Index-heavy linear algebra reads clearer with indices.
 #![allow(clippy::needless_range_loop)]
 
+mod support;
+
 use gearbot_core::algorithm::forward_dynamics;
 use gearbot_core::model::Payload;
 use gearbot_core::presets::{planar_2r, planar_2r_spec};
@@ -247,19 +249,9 @@ impl Plant {
     fn advance(&mut self) {
         let h = PERIOD / SUBSTEPS as f64;
         for _ in 0..SUBSTEPS {
-            let (q, v) = (self.q, self.qd);
-            let add = |a: [f64; 2], b: [f64; 2], s: f64| [a[0] + s * b[0], a[1] + s * b[1]];
-            let a1 = self.accel(&q, &v);
-            let (q2, v2) = (add(q, v, h / 2.0), add(v, a1, h / 2.0));
-            let a2 = self.accel(&q2, &v2);
-            let (q3, v3) = (add(q, v2, h / 2.0), add(v, a2, h / 2.0));
-            let a3 = self.accel(&q3, &v3);
-            let (q4, v4) = (add(q, v3, h), add(v, a3, h));
-            let a4 = self.accel(&q4, &v4);
-            for j in 0..2 {
-                self.q[j] += h / 6.0 * (v[j] + 2.0 * v2[j] + 2.0 * v3[j] + v4[j]);
-                self.qd[j] += h / 6.0 * (a1[j] + 2.0 * a2[j] + 2.0 * a3[j] + a4[j]);
-            }
+            let (mut q, mut qd) = (self.q, self.qd);
+            support::rk4_step_2(&mut q, &mut qd, h, |q, v| self.accel(q, v));
+            (self.q, self.qd) = (q, qd);
         }
         self.step += 1;
     }

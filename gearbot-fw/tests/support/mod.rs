@@ -1,0 +1,24 @@
+//! Shared by the closed-loop tests: the 2-joint plant's integrator.
+
+/// One classical Runge–Kutta (RK4) step of length `h` (s) of
+/// `q̈ = accel(q, q̇)` for a 2-joint arm, in place.
+pub fn rk4_step_2(
+    q: &mut [f64; 2],
+    qd: &mut [f64; 2],
+    h: f64,
+    mut accel: impl FnMut(&[f64; 2], &[f64; 2]) -> [f64; 2],
+) {
+    let (q0, v) = (*q, *qd);
+    let add = |a: [f64; 2], b: [f64; 2], s: f64| [a[0] + s * b[0], a[1] + s * b[1]];
+    let a1 = accel(&q0, &v);
+    let (q2, v2) = (add(q0, v, h / 2.0), add(v, a1, h / 2.0));
+    let a2 = accel(&q2, &v2);
+    let (q3, v3) = (add(q0, v2, h / 2.0), add(v, a2, h / 2.0));
+    let a3 = accel(&q3, &v3);
+    let (q4, v4) = (add(q0, v3, h), add(v, a3, h));
+    let a4 = accel(&q4, &v4);
+    for j in 0..2 {
+        q[j] += h / 6.0 * (v[j] + 2.0 * v2[j] + 2.0 * v3[j] + v4[j]);
+        qd[j] += h / 6.0 * (a1[j] + 2.0 * a2[j] + 2.0 * a3[j] + a4[j]);
+    }
+}
