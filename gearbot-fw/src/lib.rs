@@ -54,6 +54,9 @@ pub mod trajectory;
 /// follow this crate's.
 pub use gearbot_core;
 
-pub use control::{Computed, ControlMode, Controller, ControllerConfig, SafetyState, StepStatus};
+pub use control::{
+    Computed, ControlMode, Controller, ControllerConfig, FlashModelController, ModelStorage,
+    SafetyState, StepStatus,
+};
 pub use hal::{Counter, JointActuator, JointSensor, JointState, MotorEncoder};
 pub use joints::{Either, JointActuators, JointSensors, SensorReading};

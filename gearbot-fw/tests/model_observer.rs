@@ -285,7 +285,8 @@ fn no_model_observers_storage() {
         }; 2],
         compensate_disturbance: true,
     };
-    type Lean = Controller<2, 8, 8, NoModelObservers>;
+    use gearbot_fw::control::{DEFAULT_QUEUE, DEFAULT_TELEMETRY};
+    type Lean = Controller<2, DEFAULT_QUEUE, DEFAULT_TELEMETRY, NoModelObservers>;
     assert!(Lean::new(sensor.clone()).is_ok());
     assert_eq!(
         Lean::new(with_model.clone()).err(),

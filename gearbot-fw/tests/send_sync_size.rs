@@ -22,7 +22,7 @@ use gearbot_fw::sensing::{
 use gearbot_fw::supervisor::Supervisor;
 use gearbot_fw::telemetry::Telemetry;
 use gearbot_fw::trajectory::SegmentQueue;
-use gearbot_fw::{Computed, Controller, ControllerConfig, StepStatus};
+use gearbot_fw::{Computed, Controller, ControllerConfig, FlashModelController, StepStatus};
 
 fn assert_send<T: Send>() {}
 fn assert_sync<T: Sync>() {}
@@ -98,6 +98,7 @@ type Drive = MotorDriver<Pwm, Pin, Pin>;
 fn stored_types_are_send_and_sync() {
     // Plain data: Send + Sync whatever the board.
     assert_send_sync::<Controller<2>>();
+    assert_send_sync::<FlashModelController<6>>();
     assert_send_sync::<Controller<6, 16, 64>>();
     assert_send_sync::<ControllerConfig<6>>();
     assert_send_sync::<Supervisor<6>>();
@@ -127,7 +128,8 @@ fn stored_types_are_send_and_sync() {
 /// The host (64-bit) sizes the crate docs' table gives, bytes.
 const TABLE: &[(&str, usize, usize)] = &[
     // (type, planar 2R / per joint, PUMA 560 N = 6)
-    ("Controller<N> (Q = 8, L = 8)", 2880, 7936),
+    ("Controller<N> (Q = 8, L = 4)", 2720, 7520),
+    ("FlashModelController<N> (Q = 8, L = 4)", 1504, 4008),
     ("ControllerConfig<N>", 1440, 3992),
     ("StepStatus<N>", 24, 56),
     ("Computed<N>", 20, 36),
@@ -150,21 +152,26 @@ fn sizes() {
         ),
         (
             TABLE[1].0,
+            size_of::<FlashModelController<2>>(),
+            size_of::<FlashModelController<6>>(),
+        ),
+        (
+            TABLE[2].0,
             size_of::<ControllerConfig<2>>(),
             size_of::<ControllerConfig<6>>(),
         ),
         (
-            TABLE[2].0,
+            TABLE[3].0,
             size_of::<StepStatus<2>>(),
             size_of::<StepStatus<6>>(),
         ),
         (
-            TABLE[3].0,
+            TABLE[4].0,
             size_of::<Computed<2>>(),
             size_of::<Computed<6>>(),
         ),
         (
-            TABLE[4].0,
+            TABLE[5].0,
             size_of::<[SensorReading; 2]>(),
             size_of::<[SensorReading; 6]>(),
         ),

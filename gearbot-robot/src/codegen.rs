@@ -52,7 +52,9 @@
 //! }
 //! // In flash, nothing computed at boot:
 //! let model: &'static gearbot_core::Model<f32, { robot::N }> = &robot::MODEL;
-//! // An owned copy in RAM where one is needed (a controller's config):
+//! // A controller borrows it (gearbot-fw's `FlashModelController`)...
+//! let config = gearbot_fw::ControllerConfig::computed_torque(&robot::MODEL, 1e-3, 30.0);
+//! // ...or owns a copy in RAM when its payload or friction must change:
 //! let owned = robot::MODEL.clone();
 //! ```
 
@@ -382,8 +384,9 @@ pub const MODEL_F32: gearbot_core::Model<f32, N> = {model_f32};
 #[allow(clippy::approx_constant)]
 pub const MODEL_F64: gearbot_core::Model<f64, N> = {model_f64};
 
-/// The `f32` model in flash: nothing to compute at boot. `MODEL.clone()`
-/// where an owned model is needed (a controller, a plant) copies it to RAM.
+/// The `f32` model in flash: nothing to compute at boot. A controller
+/// borrows it (`ControllerConfig::computed_torque(&MODEL, ..)`);
+/// `MODEL.clone()` copies it to RAM where it must change (a payload).
 pub static MODEL: gearbot_core::Model<f32, N> = MODEL_F32;
 "#,
         body = body.text,

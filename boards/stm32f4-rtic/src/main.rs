@@ -95,7 +95,7 @@ mod app {
     use gearbot_fw::drivers::{As5047p, Braked, Level, MotorConfig, MotorDriver, MotorElectrical};
     use gearbot_fw::sensing::{JointEncoder, JointEncoderConfig};
     use gearbot_fw::trajectory::{JointMove, Profile};
-    use gearbot_fw::{Controller, ControllerConfig, SafetyState};
+    use gearbot_fw::{ControllerConfig, FlashModelController, SafetyState};
     use stm32f4xx_hal::gpio::{AnyPin, Edge, Input, Output, Pin};
     use stm32f4xx_hal::pac::{SPI1, TIM1, TIM2};
     use stm32f4xx_hal::prelude::*;
@@ -126,7 +126,7 @@ mod app {
 
     #[shared]
     struct Shared {
-        controller: &'static mut Controller<N>,
+        controller: &'static mut FlashModelController<N>,
     }
 
     #[local]
@@ -184,7 +184,7 @@ mod app {
 
     // lines: setup
     #[init(local = [
-        controller: MaybeUninit<Controller<N>> = MaybeUninit::uninit(),
+        controller: MaybeUninit<FlashModelController<N>> = MaybeUninit::uninit(),
         bus: MaybeUninit<AtomicCell<Bus>> = MaybeUninit::uninit(),
     ])]
     fn init(cx: init::Context) -> (Shared, Local) {
@@ -224,7 +224,7 @@ mod app {
         let cs1 = gpioa.pa4.into_push_pull_output().erase();
         let cs2 = gpioa.pa3.into_push_pull_output().erase();
         // Built from robot.toml at build time (src/robot.rs): read from flash.
-        let mut config = ControllerConfig::computed_torque(robot::MODEL.clone(), PERIOD, 30.0);
+        let mut config = ControllerConfig::computed_torque(&robot::MODEL, PERIOD, 30.0);
         config.supervisor.deadline_ticks = Some(DEADLINE_CYCLES);
 
         // lines: joint
@@ -242,7 +242,7 @@ mod app {
         };
 
         // lines: setup
-        let Ok(controller) = Controller::new(config) else {
+        let Ok(controller) = FlashModelController::new(config) else {
             safe_halt()
         };
         let Ok(power_up) = PowerUp::new(&controller) else {

@@ -93,7 +93,7 @@ use gearbot_fw::hal::Counter;
 use gearbot_fw::ik::{self, Elbow};
 use gearbot_fw::sensing::{JointEncoder, JointEncoderConfig};
 use gearbot_fw::trajectory::{JointMove, Profile};
-use gearbot_fw::{Controller, ControllerConfig, Either, SafetyState};
+use gearbot_fw::{ControllerConfig, Either, FlashModelController, SafetyState};
 use stm32f4xx_hal::gpio::{Input, Output, Pin, PushPull};
 use stm32f4xx_hal::pac::{self, interrupt, Interrupt, SPI1, TIM1, TIM2, TIM4};
 use stm32f4xx_hal::prelude::*;
@@ -279,7 +279,7 @@ impl InputPin for GateFault {
 
 /// Everything the control interrupt owns.
 struct App {
-    controller: Controller<2>,
+    controller: FlashModelController<2>,
     /// One type per array (commissioning steps joint by joint over
     /// arrays): the AS5047P joint is `Left`, the quadrature one `Right`.
     sensors: [Either<Encoder1, Encoder2>; 2],
@@ -384,7 +384,7 @@ fn main() -> ! {
     // Controller: computed torque at 30 rad/s, from the model built from
     // robot.toml at build time (src/robot.rs: read from flash, nothing
     // computed at boot); the step deadline and the bus voltage checked.
-    let mut config = ControllerConfig::computed_torque(robot::MODEL.clone(), PERIOD, 30.0);
+    let mut config = ControllerConfig::computed_torque(&robot::MODEL, PERIOD, 30.0);
     config.supervisor.deadline_ticks = Some(DEADLINE_CYCLES);
     config.supervisor.supply_voltage = Some(SUPPLY_RANGE);
 
@@ -486,7 +486,7 @@ fn main() -> ! {
     }
     let tick_period = timer_period(&tick, pac::TIM2::timer_clock(&rcc.clocks).raw());
     // Refused if TIM2 does not run at the controller's period.
-    let Ok(controller) = Controller::<2>::new_for_timer(config, tick_period) else {
+    let Ok(controller) = FlashModelController::<2>::new_for_timer(config, tick_period) else {
         safe_halt()
     };
     // Power-up: the model's default commissioning test (5 % of each

@@ -66,7 +66,7 @@ use gearbot_fw::hal::SensorErrorKind;
 use gearbot_fw::joints::SensorReading;
 use gearbot_fw::sensing::{JointEncoder, JointEncoderConfig};
 use gearbot_fw::trajectory::{JointMove, Profile};
-use gearbot_fw::{Controller, ControllerConfig};
+use gearbot_fw::{ControllerConfig, FlashModelController};
 use static_cell::StaticCell;
 
 /// Joints.
@@ -106,7 +106,7 @@ bind_interrupts!(struct Irqs {
 // lines: setup
 /// Everything the control task owns.
 pub struct Rig {
-    controller: Controller<N>,
+    controller: FlashModelController<N>,
     encoders: [Encoder; N],
     drives: Drives,
     watchdog: IndependentWatchdog<'static, IWDG>,
@@ -283,7 +283,7 @@ fn setup() -> Option<&'static mut Rig> {
     let cs = any_pins!(p, PC0, PC1, PC2, PC3, PC4, PC5);
     let cs = cs.map(|p: Peri<'static, AnyPin>| Output::new(p, Level::High, Speed::VeryHigh));
     // Built from robot.toml at build time (src/robot.rs): read from flash.
-    let mut config = ControllerConfig::computed_torque(robot::MODEL.clone(), PERIOD, 30.0);
+    let mut config = ControllerConfig::computed_torque(&robot::MODEL, PERIOD, 30.0);
     config.supervisor.deadline_ticks = Some(DEADLINE_TICKS);
 
     // lines: joint
@@ -310,7 +310,7 @@ fn setup() -> Option<&'static mut Rig> {
     }
 
     // lines: setup
-    let controller = Controller::new(config.with_speed_noise(&noise)).ok()?;
+    let controller = FlashModelController::new(config.with_speed_noise(&noise)).ok()?;
     let power_up = PowerUp::new(&controller).ok()?;
     let watchdog = IndependentWatchdog::new(p.IWDG, 5_000);
     Some(RIG.init(Rig {

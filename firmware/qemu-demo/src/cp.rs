@@ -94,6 +94,7 @@ cp_fns!(
 );
 
 use crate::rig::{AbsSensor, MixedSensor, Motor};
+use crate::DemoController;
 use gearbot_fw::{Controller, StepStatus};
 
 /// One control period of the planar 2R controller (AS5047P on joint 1,
@@ -101,7 +102,7 @@ use gearbot_fw::{Controller, StepStatus};
 #[no_mangle]
 #[inline(never)]
 pub fn gb_cp_step_2r(
-    ctl: &mut Controller<2>,
+    ctl: &mut DemoController<2>,
     sensors: &mut [MixedSensor<'_>; 2],
     motors: &mut [Motor<'_>; 2],
     elapsed_ticks: u32,
@@ -114,7 +115,7 @@ pub fn gb_cp_step_2r(
 #[no_mangle]
 #[inline(never)]
 pub fn gb_cp_step_6r(
-    ctl: &mut Controller<6>,
+    ctl: &mut DemoController<6>,
     sensors: &mut [AbsSensor<'_>; 6],
     motors: &mut [Motor<'_>; 6],
     elapsed_ticks: u32,
@@ -131,7 +132,10 @@ use gearbot_fw::trajectory::{JointMove, Reference};
 /// the 6-joint controller (the 2R instance is the same code).
 #[no_mangle]
 #[inline(never)]
-pub fn gb_cp_push_move_6r(ctl: &mut Controller<6>, m: JointMove<6>) -> Result<(), MoveError<6>> {
+pub fn gb_cp_push_move_6r(
+    ctl: &mut DemoController<6>,
+    m: JointMove<6>,
+) -> Result<(), MoveError<6>> {
     ctl.push_move(m)
 }
 
@@ -139,7 +143,7 @@ pub fn gb_cp_push_move_6r(ctl: &mut Controller<6>, m: JointMove<6>) -> Result<()
 #[no_mangle]
 #[inline(never)]
 pub fn gb_cp_stream_setpoint_6r(
-    ctl: &mut Controller<6>,
+    ctl: &mut DemoController<6>,
     r: Reference<6>,
 ) -> Result<(), MoveError<6>> {
     ctl.stream_setpoint(r)
@@ -148,23 +152,25 @@ pub fn gb_cp_stream_setpoint_6r(
 /// [`Controller::reset`], a checked root.
 #[no_mangle]
 #[inline(never)]
-pub fn gb_cp_reset_6r(ctl: &mut Controller<6>) -> Result<(), CommandError> {
+pub fn gb_cp_reset_6r(ctl: &mut DemoController<6>) -> Result<(), CommandError> {
     ctl.reset()
 }
 
-/// [`Controller::set_payload`], a checked root.
+/// [`Controller::set_payload`], a checked root: on a controller that
+/// owns its model (the demo's borrow theirs from flash and refuse it).
 #[no_mangle]
 #[inline(never)]
 pub fn gb_cp_set_payload_6r(
     ctl: &mut Controller<6>,
     p: Option<Payload<f32>>,
-) -> Result<(), gearbot_core::ModelError> {
+) -> Result<(), gearbot_fw::control::ModelChangeError> {
     ctl.set_payload(p)
 }
 
 use gearbot_fw::control::{OnlineEstimator, OnlineStatus};
 
-/// [`OnlineEstimator::update`] after a 2R step, a checked root.
+/// [`OnlineEstimator::update`] after a 2R step, a checked root (adapting:
+/// on a controller that owns its model).
 #[no_mangle]
 #[inline(never)]
 pub fn gb_cp_online_update_2r(

@@ -10,7 +10,7 @@
 
 use cortex_m::peripheral::syst::SystClkSource;
 use cortex_m::peripheral::SYST;
-use gearbot_fw::control::{StepStage, StepProbe};
+use gearbot_fw::control::{StepProbe, StepStage};
 
 /// Instructions per SysTick tick (1 ns per instruction, 25 MHz core clock).
 pub const INSTRUCTIONS_PER_TICK: u64 = 40;

@@ -12,3 +12,12 @@ pub mod observer_forms;
 pub mod plant;
 pub mod rig;
 pub mod stack;
+
+/// The demo's two presets, built at build time and kept in flash.
+pub mod presets_in_flash {
+    include!(concat!(env!("OUT_DIR"), "/presets_in_flash.rs"));
+}
+
+/// The demo's controllers: each borrows its model from flash
+/// ([`presets_in_flash`]), as a board borrows its `robot::MODEL`.
+pub type DemoController<const N: usize> = gearbot_fw::control::FlashModelController<N>;

@@ -27,7 +27,8 @@ use gearbot_core::algorithm::tip_position;
 use gearbot_core::spatial::Vec3;
 use gearbot_core::{presets, Data, Model};
 use gearbot_fw::control::{
-    OnlineConfig, OnlineEstimator, OnlineStatus, ParameterScale, StepStage,
+    FlashModelController, ModelChangeError, OnlineConfig, OnlineEstimator, OnlineStatus,
+    ParameterScale, StepStage, DEFAULT_QUEUE, DEFAULT_TELEMETRY,
 };
 use gearbot_fw::drivers::{MotorConfig, MotorElectrical};
 use gearbot_fw::hal::Counter;
@@ -42,7 +43,7 @@ use gearbot_fw::{Controller, ControllerConfig, JointActuator, JointSensor, Safet
 use qemu_demo::icount::StageMeter;
 use qemu_demo::plant::Plant;
 use qemu_demo::rig::{self, MixedSensor, Motors, Wires};
-use qemu_demo::{cp, icount, stack};
+use qemu_demo::{cp, icount, presets_in_flash, stack, DemoController};
 
 #[panic_handler]
 fn panic(info: &core::panic::PanicInfo) -> ! {
@@ -182,7 +183,7 @@ fn motor_configs<const N: usize>(
     Some(MotorConfig::all_from_model(model, &[electrical; N]))
 }
 
-fn print_faults<const N: usize>(loud: bool, name: &str, ctl: &Controller<N>) {
+fn print_faults<const N: usize>(loud: bool, name: &str, ctl: &DemoController<N>) {
     if !loud {
         return;
     }
@@ -203,10 +204,7 @@ fn print_faults<const N: usize>(loud: bool, name: &str, ctl: &Controller<N>) {
 fn planar_2r_demo(mut probe: Option<&mut StageMeter>) -> Option<Run> {
     let loud = probe.is_none();
     const NAME: &str = "planar_2r";
-    let Ok(model) = presets::planar_2r::<f32>(3) else {
-        say!(loud, "{}: preset failed", NAME);
-        return None;
-    };
+    let model: &'static Model<f32, 2> = &presets_in_flash::PLANAR_2R;
     let mv = presets::PLANAR_2R_MOVE;
     let l = presets::PLANAR_2R_LINK_LENGTH as f32;
     let f = |x: f64| x as f32;
@@ -271,10 +269,9 @@ fn planar_2r_demo(mut probe: Option<&mut StageMeter>) -> Option<Run> {
         JointEncoderConfig::from_model(&model, j, cpr, rig::observer(PERIOD))
             .map_or(f32::NAN, |c| c.speed_noise())
     });
-    let config =
-        ControllerConfig::computed_torque(model.clone(), PERIOD, OMEGA).with_speed_noise(&noise);
+    let config = ControllerConfig::computed_torque(model, PERIOD, OMEGA).with_speed_noise(&noise);
     let friction = config.friction;
-    let Ok(mut ctl) = Controller::<2>::new(config) else {
+    let Ok(mut ctl) = DemoController::<2>::new(config) else {
         say!(loud, "{}: controller configuration refused", NAME);
         return None;
     };
@@ -375,7 +372,9 @@ fn planar_2r_demo(mut probe: Option<&mut StageMeter>) -> Option<Run> {
     let step_stack = stack::peak(|| {
         black_box(cp::gb_cp_step_2r(&mut ctl, &mut sensors, &mut drivers, 0));
     });
-    // After the run: the estimator adapts the model it is given.
+    // After the run: the estimator adapts the model, so it gets the same
+    // controller with the model copied into RAM.
+    let mut ctl = ctl.into_owned_model();
     let online_update = (
         online_update_count::<2, 5>(&mut ctl, cp::gb_cp_online_update_2r, true),
         online_update_count::<2, 5>(&mut ctl, cp::gb_cp_online_update_2r, false),
@@ -393,10 +392,7 @@ fn planar_2r_demo(mut probe: Option<&mut StageMeter>) -> Option<Run> {
 fn puma560_demo(mut probe: Option<&mut StageMeter>) -> Option<Run> {
     let loud = probe.is_none();
     const NAME: &str = "puma560";
-    let Ok(model) = presets::puma560::<f32>() else {
-        say!(loud, "{}: preset failed", NAME);
-        return None;
-    };
+    let model: &'static Model<f32, 6> = &presets_in_flash::PUMA560;
     let q0 = [0.0, -0.5, 0.5, 0.0, 0.3, 0.0];
     let q1 = [0.5, -0.2, 0.1, 0.6, -0.2, 0.8];
     say!(
@@ -444,16 +440,16 @@ fn puma560_demo(mut probe: Option<&mut StageMeter>) -> Option<Run> {
     });
     let config = ControllerConfig::computed_torque(model, PERIOD, OMEGA).with_speed_noise(&noise);
     let friction = config.friction;
-    let Ok(mut ctl) = Controller::<6>::new(config) else {
+    let Ok(mut ctl) = DemoController::<6>::new(config) else {
         say!(loud, "{}: controller configuration refused", NAME);
         return None;
     };
     // Arming needs a good reading: one disarmed step first. The command
     // handlers run through their checked roots (`scripts/target.sh check`);
-    // here they change nothing: no payload, no fault to reset, and a
-    // set-point while disarmed is refused.
+    // here they change nothing: the model in flash refuses a payload, there
+    // is no fault to reset, and a set-point while disarmed is refused.
     cp::gb_cp_step_6r(&mut ctl, &mut sensors, &mut drivers, 0);
-    let idle = cp::gb_cp_set_payload_6r(&mut ctl, None).is_ok()
+    let idle = ctl.set_payload(None) == Err(ModelChangeError::Fixed)
         && cp::gb_cp_reset_6r(&mut ctl).is_ok()
         && cp::gb_cp_stream_setpoint_6r(&mut ctl, gearbot_fw::trajectory::Reference::hold(q0))
             .is_err();
@@ -556,7 +552,9 @@ fn puma560_demo(mut probe: Option<&mut StageMeter>) -> Option<Run> {
     let step_stack = stack::peak(|| {
         black_box(cp::gb_cp_step_6r(&mut ctl, &mut sensors, &mut drivers, 0));
     });
-    // After the run: the estimator adapts the model it is given.
+    // After the run: the estimator adapts the model, so it gets the same
+    // controller with the model copied into RAM.
+    let mut ctl = ctl.into_owned_model();
     let online_update = (
         online_update_count::<6, 13>(&mut ctl, cp::gb_cp_online_update_6r, true),
         online_update_count::<6, 13>(&mut ctl, cp::gb_cp_online_update_6r, false),
@@ -575,7 +573,7 @@ fn puma560_demo(mut probe: Option<&mut StageMeter>) -> Option<Run> {
 /// of `gb_cp_step_2r`).
 #[inline(never)]
 fn probed_step_2r(
-    ctl: &mut Controller<2>,
+    ctl: &mut DemoController<2>,
     sensors: &mut [MixedSensor<'_>; 2],
     motors: &mut [rig::Motor<'_>; 2],
     elapsed_ticks: u32,
@@ -587,7 +585,7 @@ fn probed_step_2r(
 /// One probed control period of the 6-joint controller.
 #[inline(never)]
 fn probed_step_6r(
-    ctl: &mut Controller<6>,
+    ctl: &mut DemoController<6>,
     sensors: &mut [rig::AbsSensor<'_>; 6],
     motors: &mut [rig::Motor<'_>; 6],
     elapsed_ticks: u32,
@@ -1142,17 +1140,30 @@ fn calibration_count() {
 fn ram_figures() {
     use core::mem::size_of;
     let figures = [
-        ("planar_2r controller_bytes", size_of::<Controller<2>>()),
-        ("puma560 controller_bytes", size_of::<Controller<6>>()),
-        // The same without room for model observers (a board that only
-        // ever uses `StateEstimator::Sensor`, as this demo does).
+        // The demo's controllers: the model borrowed from flash.
+        ("planar_2r controller_bytes", size_of::<DemoController<2>>()),
+        ("puma560 controller_bytes", size_of::<DemoController<6>>()),
+        // The same owning a copy of the model (one whose payload and
+        // friction can change).
+        (
+            "planar_2r controller_bytes_owned_model",
+            size_of::<Controller<2>>(),
+        ),
+        (
+            "puma560 controller_bytes_owned_model",
+            size_of::<Controller<6>>(),
+        ),
+        // The demo's without room for model observers (a board that only
+        // ever uses `StateEstimator::Sensor`).
         (
             "planar_2r controller_bytes_no_model_observers",
-            size_of::<Controller<2, 8, 8, NoModelObservers>>(),
+            size_of::<FlashModelController<2, DEFAULT_QUEUE, DEFAULT_TELEMETRY, NoModelObservers>>(
+            ),
         ),
         (
             "puma560 controller_bytes_no_model_observers",
-            size_of::<Controller<6, 8, 8, NoModelObservers>>(),
+            size_of::<FlashModelController<6, DEFAULT_QUEUE, DEFAULT_TELEMETRY, NoModelObservers>>(
+            ),
         ),
         ("planar_2r model_bytes", size_of::<Model<f32, 2>>()),
         ("puma560 model_bytes", size_of::<Model<f32, 6>>()),
@@ -1168,8 +1179,8 @@ fn ram_figures() {
     }
     // The controller's parts (`Controller::ram_parts`).
     for (preset, parts) in [
-        ("planar_2r", Controller::<2>::ram_parts()),
-        ("puma560", Controller::<6>::ram_parts()),
+        ("planar_2r", DemoController::<2>::ram_parts()),
+        ("puma560", DemoController::<6>::ram_parts()),
     ] {
         for (part, bytes) in parts {
             hprintln!(

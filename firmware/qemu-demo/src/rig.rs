@@ -24,7 +24,6 @@ use gearbot_fw::hal::{
     Counter, JointActuator, JointSensor, JointState, SensorError, SensorErrorKind,
 };
 use gearbot_fw::sensing::{JointEncoder, JointEncoderConfig, ObserverConfig, SpeedOutput};
-use gearbot_fw::Controller;
 
 /// Quadrature encoder lines per motor turn (×4 counts).
 pub const QUADRATURE_LINES: u32 = 1000;
@@ -353,7 +352,7 @@ pub const MAX_POWER_UP_STEPS: u32 = 10_000;
 /// `None` if the firmware refused to arm.
 #[allow(clippy::too_many_arguments)]
 pub fn power_up<const N: usize, S: JointSensor, A: JointActuator>(
-    ctl: &mut Controller<N>,
+    ctl: &mut crate::DemoController<N>,
     sensors: &mut [S; N],
     drivers: &mut [A; N],
     plant: &mut Plant<N>,

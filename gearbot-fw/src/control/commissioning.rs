@@ -32,9 +32,11 @@
 //! operator watching the arm — can tell.)
 
 use super::controller::{Commissioned, Controller};
+use super::model_storage::ModelStorage;
 use super::{CommandError, SafetyState};
 use crate::hal::{ActuatorErrorKind, Applied, JointActuator, JointSensor, JointState};
 use crate::joints::{JointActuators, JointSensors};
+use crate::sensing::ObserverStorage;
 use gearbot_core::model::JointKind;
 use gearbot_core::Model;
 
@@ -421,9 +423,9 @@ impl<const N: usize> Commissioning<N> {
     /// [`CommissioningError`]: a sensor or drive failed, or the controller
     /// is not disarmed; every drive is braked and disabled, and the joint
     /// under test starts over at the next step.
-    pub fn step<S, A, const Q: usize, const L: usize>(
+    pub fn step<S, A, const Q: usize, const L: usize, O: ObserverStorage<N>, M: ModelStorage<N>>(
         &mut self,
-        ctl: &mut Controller<N, Q, L>,
+        ctl: &mut Controller<N, Q, L, O, M>,
         sensors: &mut S,
         actuators: &mut A,
     ) -> Result<Progress, CommissioningError>
@@ -439,9 +441,9 @@ impl<const N: usize> Commissioning<N> {
         result
     }
 
-    fn try_step<S, A, const Q: usize, const L: usize>(
+    fn try_step<S, A, const Q: usize, const L: usize, O: ObserverStorage<N>, M: ModelStorage<N>>(
         &mut self,
-        ctl: &mut Controller<N, Q, L>,
+        ctl: &mut Controller<N, Q, L, O, M>,
         sensors: &mut S,
         actuators: &mut A,
     ) -> Result<Progress, CommissioningError>
@@ -600,8 +602,8 @@ impl<const N: usize> PowerUp<N> {
     ///
     /// # Errors
     /// The commissioning settings' refusal (a bad period).
-    pub fn new<const Q: usize, const L: usize>(
-        ctrl: &Controller<N, Q, L>,
+    pub fn new<const Q: usize, const L: usize, O: ObserverStorage<N>, M: ModelStorage<N>>(
+        ctrl: &Controller<N, Q, L, O, M>,
     ) -> Result<Self, CommissioningError> {
         let config = CommissioningConfig::from_model(ctrl.model());
         let settle = libm::ceilf(POWER_UP_SETTLE / ctrl.period());
@@ -623,9 +625,9 @@ impl<const N: usize> PowerUp<N> {
     /// when a supply range is set). Once armed, it does nothing: the caller
     /// steps the controller itself (and re-arms it with
     /// [`Controller::arm`] after a reset: commissioning is kept).
-    pub fn step<S, A, const Q: usize, const L: usize>(
+    pub fn step<S, A, const Q: usize, const L: usize, O: ObserverStorage<N>, M: ModelStorage<N>>(
         &mut self,
-        ctrl: &mut Controller<N, Q, L>,
+        ctrl: &mut Controller<N, Q, L, O, M>,
         sensors: &mut S,
         drives: &mut A,
         supply: Option<f32>,
@@ -669,8 +671,14 @@ impl<const N: usize> PowerUp<N> {
     }
 }
 
-fn feed<const N: usize, const Q: usize, const L: usize>(
-    ctrl: &mut Controller<N, Q, L>,
+fn feed<
+    const N: usize,
+    const Q: usize,
+    const L: usize,
+    O: ObserverStorage<N>,
+    M: ModelStorage<N>,
+>(
+    ctrl: &mut Controller<N, Q, L, O, M>,
     supply: Option<f32>,
 ) {
     if let Some(v) = supply {

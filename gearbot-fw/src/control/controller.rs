@@ -1,5 +1,6 @@
 //! The joint controller: one [`Controller::step`] per control period.
 
+use super::model_storage::{ModelChangeError, ModelStorage};
 use super::modes::ControlMode;
 use super::probe::{NoProbe, StepProbe, StepStage};
 use super::stop::StopRamp;
@@ -17,13 +18,16 @@ use crate::telemetry::{Overflow, SampleRef, Telemetry};
 use crate::trajectory::{JointMove, Profile, PushError, Reference, SegmentQueue};
 use gearbot_core::algorithm::{crba, gravity_torques, inverse_dynamics};
 use gearbot_core::model::{JointKind, Payload};
-use gearbot_core::{CoulombModel, Data, Model, ModelError};
+use gearbot_core::{CoulombModel, Data, Model};
 
-/// Everything a [`Controller`] needs, validated by [`Controller::new`].
+/// Everything a [`Controller`] needs, validated by [`Controller::new`];
+/// `M` is how the controller holds the model (see [`ModelStorage`]: by
+/// value, or borrowed from flash as `&'static Model`).
 #[derive(Clone, Debug)]
-pub struct ControllerConfig<const N: usize> {
-    /// The robot, in `f32` (`gearbot_core::presets::planar_2r::<f32>(3)`…).
-    pub model: Model<f32, N>,
+pub struct ControllerConfig<const N: usize, M: ModelStorage<N> = Model<f32, N>> {
+    /// The robot, in `f32` (`gearbot_core::presets::planar_2r::<f32>(3)`…,
+    /// or `&robot::MODEL`, the build-time model in flash).
+    pub model: M,
     /// Control period `T`, s (> 0): the timer interrupt's period.
     pub period: f32,
     /// Control law and gains.
@@ -42,7 +46,7 @@ pub struct ControllerConfig<const N: usize> {
     pub estimator: StateEstimator<N>,
 }
 
-impl<const N: usize> ControllerConfig<N> {
+impl<const N: usize, M: ModelStorage<N>> ControllerConfig<N, M> {
     /// Computed torque with critically damped error dynamics at `omega`
     /// rad/s, smooth friction compensation (velocity scale
     /// [`DEFAULT_FRICTION_SPEED_SCALE`], above the speed noise of a 14-bit
@@ -50,8 +54,8 @@ impl<const N: usize> ControllerConfig<N> {
     /// [`JointEncoderConfig::speed_noise`](crate::sensing::JointEncoderConfig::speed_noise)), the
     /// model's limits and supervisor defaults, flight-recorder telemetry of
     /// every step.
-    pub fn computed_torque(model: Model<f32, N>, period: f32, omega: f32) -> Self {
-        let supervisor = SupervisorConfig::from_model(&model);
+    pub fn computed_torque(model: M, period: f32, omega: f32) -> Self {
+        let supervisor = SupervisorConfig::from_model(model.model());
         Self {
             model,
             period,
@@ -66,7 +70,7 @@ impl<const N: usize> ControllerConfig<N> {
     }
 }
 
-impl<const N: usize> ControllerConfig<N> {
+impl<const N: usize, M: ModelStorage<N>> ControllerConfig<N, M> {
     /// Sizes the friction compensation's velocity scale from the joints'
     /// speed noise, rad/s (m/s) (e.g. each sensor's
     /// [`JointEncoderConfig::speed_noise`](crate::sensing::JointEncoderConfig::speed_noise)):
@@ -271,14 +275,16 @@ impl<const N: usize> Computed<N> {
 /// Moves the trajectory queue of a [`Controller`] holds by default (besides
 /// the one playing).
 pub const DEFAULT_QUEUE: usize = 8;
-/// Telemetry samples a [`Controller`] keeps by default: the last 8 steps
-/// (the flight recorder's post-mortem window at 1 kHz: 8 ms). A longer
+/// Telemetry samples a [`Controller`] keeps by default: the last 4 steps
+/// (the flight recorder's post-mortem window at 1 kHz: 4 ms; with a
+/// decimation `n`, `4 n` ms), sized so that a 6-joint controller with its
+/// model in flash ([`FlashModelController`]) fits 4 KiB. A longer
 /// record costs `size_of::<Sample<N>>()` (`16 N + 8` bytes) per sample;
 /// `L = 0` keeps none (it only counts the steps as dropped: read the last
 /// step by reference from [`Controller::measured`],
 /// [`Controller::reference`] and the [`StepStatus`] instead), and a
 /// decimation `n` records every `n`-th step ([`ControllerConfig::telemetry`]).
-pub const DEFAULT_TELEMETRY: usize = 8;
+pub const DEFAULT_TELEMETRY: usize = 4;
 
 /// Proof that one joint's wiring polarity was checked: the controller arms
 /// only once it holds one for every joint ([`Controller::set_commissioned`]).
@@ -307,6 +313,17 @@ impl Commissioned {
     }
 }
 
+/// A [`Controller`] that borrows its model from flash (`&'static`, such as
+/// the build-time `robot::MODEL` of gearbot-robot's codegen): the model's
+/// RAM (2.9 KiB for a 6-joint arm with rotors) and its copy at boot saved;
+/// its payload and friction are then fixed (see [`ModelStorage`]).
+pub type FlashModelController<
+    const N: usize,
+    const Q: usize = DEFAULT_QUEUE,
+    const L: usize = DEFAULT_TELEMETRY,
+    O = Option<ModelObservers<N>>,
+> = Controller<N, Q, L, O, &'static Model<f32, N>>;
+
 /// An `N`-joint controller with a queue of `Q` moves and `L` telemetry
 /// samples (defaults [`DEFAULT_QUEUE`], [`DEFAULT_TELEMETRY`]), keeping its
 /// model observers in `O` (default `Option<ModelObservers<N>>`; a board that
@@ -320,8 +337,9 @@ pub struct Controller<
     const Q: usize = DEFAULT_QUEUE,
     const L: usize = DEFAULT_TELEMETRY,
     O: ObserverStorage<N> = Option<ModelObservers<N>>,
+    M: ModelStorage<N> = Model<f32, N>,
 > {
-    model: Model<f32, N>,
+    model: M,
     data: Data<f32, N>,
     period: f32,
     mode: ControlMode<N>,
@@ -362,12 +380,14 @@ pub struct Controller<
     commissioned: [bool; N],
 }
 
-impl<const N: usize, const Q: usize, const L: usize, O: ObserverStorage<N>> Controller<N, Q, L, O> {
+impl<const N: usize, const Q: usize, const L: usize, O: ObserverStorage<N>, M: ModelStorage<N>>
+    Controller<N, Q, L, O, M>
+{
     /// Validates `config`; the controller starts [`SafetyState::Disarmed`].
     ///
     /// # Errors
     /// See [`ConfigError`].
-    pub fn new(config: ControllerConfig<N>) -> Result<Self, ConfigError> {
+    pub fn new(config: ControllerConfig<N, M>) -> Result<Self, ConfigError> {
         let ControllerConfig {
             model,
             period,
@@ -399,13 +419,14 @@ impl<const N: usize, const Q: usize, const L: usize, O: ObserverStorage<N>> Cont
         let supervisor = Supervisor::new(supervisor, period).map_err(ConfigError::Supervisor)?;
         let revolute = core::array::from_fn(|j| {
             model
+                .model()
                 .bodies()
                 .get(j)
                 .is_some_and(|b| b.kind == JointKind::Revolute)
         });
         let mut data = Data::new();
-        let observer =
-            O::build(&estimator, &model, &mut data, period).map_err(ConfigError::Observer)?;
+        let observer = O::build(&estimator, model.model(), &mut data, period)
+            .map_err(ConfigError::Observer)?;
         Ok(Self {
             model,
             data,
@@ -450,7 +471,7 @@ impl<const N: usize, const Q: usize, const L: usize, O: ObserverStorage<N>> Cont
     /// step itself: measured state, reference, flags, stale counters).
     pub const fn ram_parts() -> [(&'static str, usize); 9] {
         use core::mem::size_of;
-        let named = size_of::<Model<f32, N>>()
+        let named = size_of::<M>()
             + size_of::<Data<f32, N>>()
             + size_of::<ControlMode<N>>()
             + size_of::<Supervisor<N>>()
@@ -459,7 +480,7 @@ impl<const N: usize, const Q: usize, const L: usize, O: ObserverStorage<N>> Cont
             + size_of::<O>()
             + size_of::<Option<StopRamp<N>>>();
         [
-            ("model", size_of::<Model<f32, N>>()),
+            ("model", size_of::<M>()),
             ("data", size_of::<Data<f32, N>>()),
             ("mode", size_of::<ControlMode<N>>()),
             ("supervisor", size_of::<Supervisor<N>>()),
@@ -480,7 +501,7 @@ impl<const N: usize, const Q: usize, const L: usize, O: ObserverStorage<N>> Cont
     /// [`TIMER_PERIOD_TOLERANCE`] (relative) or `timer_period` is not
     /// finite; otherwise as [`new`](Self::new).
     pub fn new_for_timer(
-        config: ControllerConfig<N>,
+        config: ControllerConfig<N, M>,
         timer_period: f32,
     ) -> Result<Self, ConfigError> {
         let period = config.period;
@@ -507,7 +528,7 @@ impl<const N: usize, const Q: usize, const L: usize, O: ObserverStorage<N>> Cont
     /// The joint torques that hold the arm still at `q` against gravity,
     /// N·m (N), for the commissioning check.
     pub(crate) fn holding_torques(&mut self, q: &[f32; N]) -> [f32; N] {
-        *gravity_torques(&self.model, &mut self.data, q)
+        *gravity_torques(self.model.model(), &mut self.data, q)
     }
 
     /// Starts tracking: the next step holds the measured position, then plays
@@ -658,8 +679,8 @@ impl<const N: usize, const Q: usize, const L: usize, O: ObserverStorage<N>> Cont
 
     /// `|g_j(q)| + M_jj(q)·|qdd_j| ≤ τ_lim,j` for every joint with a limit.
     fn check_torque(&mut self, q: &[f32; N], qdd: &[f32; N]) -> Result<(), MoveError<N>> {
-        let g = *gravity_torques(&self.model, &mut self.data, q);
-        let m = crba(&self.model, &mut self.data, q);
+        let g = *gravity_torques(self.model.model(), &mut self.data, q);
+        let m = crba(self.model.model(), &mut self.data, q);
         for j in 0..N {
             let (Some(lim), Some(gj), Some(mjj), Some(a)) = (
                 self.torque_limit.get(j),
@@ -745,7 +766,7 @@ impl<const N: usize, const Q: usize, const L: usize, O: ObserverStorage<N>> Cont
 
     /// The model.
     pub fn model(&self) -> &Model<f32, N> {
-        &self.model
+        self.model.model()
     }
 
     /// Tells the model about a payload on the last link (a part picked up,
@@ -755,10 +776,12 @@ impl<const N: usize, const Q: usize, const L: usize, O: ObserverStorage<N>> Cont
     /// that shares the controller with the timer interrupt).
     ///
     /// # Errors
-    /// The model's refusal (non-finite numbers, negative mass or radius);
-    /// the previous payload stays in force.
-    pub fn set_payload(&mut self, payload: Option<Payload<f32>>) -> Result<(), ModelError> {
-        self.model.set_payload(payload)
+    /// [`ModelChangeError::Fixed`] for a model borrowed from flash; the
+    /// model's refusal (non-finite numbers, negative mass or radius). The
+    /// previous payload stays in force.
+    pub fn set_payload(&mut self, payload: Option<Payload<f32>>) -> Result<(), ModelChangeError> {
+        let model = self.model.model_mut().ok_or(ModelChangeError::Fixed)?;
+        Ok(model.set_payload(payload)?)
     }
 
     /// The last measured (or coasted) joint states.
@@ -1242,8 +1265,13 @@ impl<const N: usize, const Q: usize, const L: usize, O: ObserverStorage<N>> Cont
             }
         }
         let limits = self.supervisor.config().torque_limits;
-        let available =
-            stop_deceleration_from_torque(&self.model, &mut self.data, &limits, &q, f32::INFINITY);
+        let available = stop_deceleration_from_torque(
+            self.model.model(),
+            &mut self.data,
+            &limits,
+            &q,
+            f32::INFINITY,
+        );
         let mut decel = self.stop_decel;
         for (d, a) in decel.iter_mut().zip(available.iter()) {
             if *a < *d {
@@ -1295,8 +1323,14 @@ impl<const N: usize, const Q: usize, const L: usize, O: ObserverStorage<N>> Cont
                     o.compensate(&mut qdd);
                 }
                 probe.stage_done(StepStage::Law);
-                *tau =
-                    *inverse_dynamics(&self.model, &mut self.data, &q_dyn, qd, &qdd, self.friction);
+                *tau = *inverse_dynamics(
+                    self.model.model(),
+                    &mut self.data,
+                    &q_dyn,
+                    qd,
+                    &qdd,
+                    self.friction,
+                );
                 probe.stage_done(StepStage::Dynamics);
                 if let Some(o) = self.observer.get_mut() {
                     o.commanded(&qdd, tau);
@@ -1305,7 +1339,7 @@ impl<const N: usize, const Q: usize, const L: usize, O: ObserverStorage<N>> Cont
             ControlMode::GravityPd(g) | ControlMode::Pd(g) => {
                 probe.stage_done(StepStage::Law);
                 let grav = if matches!(self.mode, ControlMode::GravityPd(_)) {
-                    *gravity_torques(&self.model, &mut self.data, &q_dyn)
+                    *gravity_torques(self.model.model(), &mut self.data, &q_dyn)
                 } else {
                     [0.0; N]
                 };
@@ -1334,19 +1368,102 @@ impl<const N: usize, const Q: usize, const L: usize, O: ObserverStorage<N>> Cont
 
 /// The online estimator's way into the model (see
 /// [`OnlineEstimator`](super::OnlineEstimator)); kept apart from the step.
-impl<const N: usize, const Q: usize, const L: usize, O: ObserverStorage<N>> Controller<N, Q, L, O> {
+impl<const N: usize, const Q: usize, const L: usize, O: ObserverStorage<N>, M: ModelStorage<N>>
+    Controller<N, Q, L, O, M>
+{
     /// Replaces joint `joint`'s friction in the model from the next step on
     /// (a re-estimated coefficient): the computed torques then compensate
     /// it. O(N); safe to call between steps.
     ///
     /// # Errors
-    /// The model's refusal (non-finite or negative numbers, a joint out of
-    /// range); the previous friction stays in force.
+    /// [`ModelChangeError::Fixed`] for a model borrowed from flash; the
+    /// model's refusal (non-finite or negative numbers, a joint out of
+    /// range). The previous friction stays in force.
     pub fn set_friction(
         &mut self,
         joint: usize,
         friction: gearbot_core::Friction<f32>,
-    ) -> Result<(), ModelError> {
-        self.model.set_friction(joint, friction)
+    ) -> Result<(), ModelChangeError> {
+        let model = self.model.model_mut().ok_or(ModelChangeError::Fixed)?;
+        Ok(model.set_friction(joint, friction)?)
+    }
+
+    /// Whether the model can change ([`set_payload`](Self::set_payload),
+    /// [`set_friction`](Self::set_friction)): `false` for one borrowed from
+    /// flash.
+    pub const fn model_is_changeable(&self) -> bool {
+        M::CHANGEABLE
+    }
+
+    /// The same controller, state and all, with its model copied into its
+    /// own RAM (from flash, say) so that it can change: before
+    /// [`set_payload`](Self::set_payload), [`set_friction`](Self::set_friction)
+    /// or an adapting [`OnlineEstimator`](super::OnlineEstimator) on a
+    /// controller that borrows a fixed model. Nothing else changes.
+    pub fn into_owned_model(self) -> Controller<N, Q, L, O, Model<f32, N>> {
+        let Self {
+            model,
+            data,
+            period,
+            mode,
+            friction,
+            revolute,
+            torque_limit,
+            stop_decel,
+            stop_hold_steps,
+            supervisor,
+            queue,
+            source,
+            state,
+            resync,
+            stop,
+            measured,
+            reference,
+            saturated,
+            step_count,
+            telemetry,
+            supply,
+            brakes_released,
+            sensor_ok,
+            homed,
+            queue_end,
+            stale_count,
+            stale_reads,
+            last_read,
+            observer,
+            commissioned,
+        } = self;
+        Controller {
+            model: model.model().clone(),
+            data,
+            period,
+            mode,
+            friction,
+            revolute,
+            torque_limit,
+            stop_decel,
+            stop_hold_steps,
+            supervisor,
+            queue,
+            source,
+            state,
+            resync,
+            stop,
+            measured,
+            reference,
+            saturated,
+            step_count,
+            telemetry,
+            supply,
+            brakes_released,
+            sensor_ok,
+            homed,
+            queue_end,
+            stale_count,
+            stale_reads,
+            last_read,
+            observer,
+            commissioned,
+        }
     }
 }

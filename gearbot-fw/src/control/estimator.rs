@@ -2,6 +2,7 @@
 //! controller's own measurements (issue 12, "online, on the MCU").
 
 use super::controller::Controller;
+use super::model_storage::ModelStorage;
 use super::rls::{Rls, RowOutcome};
 use super::SafetyState;
 use crate::sensing::ObserverStorage;
@@ -116,6 +117,9 @@ impl OnlineConfig {
 pub enum OnlineConfigError {
     /// `P` is not `1 + 2 N`.
     ParameterCount,
+    /// [`OnlineMode::Adapt`] with a controller whose model cannot change
+    /// (borrowed from flash, see [`ModelStorage`]).
+    FixedModel,
     /// This field is not finite, or out of its range (see its docs).
     Field(&'static str),
 }
@@ -125,6 +129,9 @@ impl core::fmt::Display for OnlineConfigError {
         match self {
             Self::ParameterCount => f.write_str(
                 "invalid online estimator: the parameter count P must be 1 + 2 N (mass, then viscous and Coulomb friction per joint)",
+            ),
+            Self::FixedModel => f.write_str(
+                "invalid online estimator: Adapt needs a controller whose model can change (owned or &'static mut, not borrowed from flash)",
             ),
             Self::Field(name) => write!(f, "invalid online estimator configuration: {name}"),
         }
@@ -251,15 +258,20 @@ impl<const N: usize, const P: usize> OnlineEstimator<N, P> {
     ///
     /// # Errors
     /// [`OnlineConfigError::ParameterCount`] unless `P = 1 + 2 N`;
-    /// [`OnlineConfigError::Field`] naming a field out of its range.
-    pub fn new<const Q: usize, const L: usize, O: ObserverStorage<N>>(
+    /// [`OnlineConfigError::FixedModel`] for `Adapt` with a model borrowed
+    /// from flash; [`OnlineConfigError::Field`] naming a field out of its
+    /// range.
+    pub fn new<const Q: usize, const L: usize, O: ObserverStorage<N>, M: ModelStorage<N>>(
         config: OnlineConfig,
-        controller: &Controller<N, Q, L, O>,
+        controller: &Controller<N, Q, L, O, M>,
     ) -> Result<Self, OnlineConfigError> {
         if P != 1 + 2 * N {
             return Err(OnlineConfigError::ParameterCount);
         }
         validate(&config)?;
+        if config.mode == OnlineMode::Adapt && !controller.model_is_changeable() {
+            return Err(OnlineConfigError::FixedModel);
+        }
         let period = controller.period();
         let wt = config.filter_bandwidth * period;
         if !(wt.is_finite() && wt > 0.0 && wt <= 0.5) {
@@ -326,7 +338,9 @@ impl<const N: usize, const P: usize> OnlineEstimator<N, P> {
     }
 
     /// Switches between off, observe and adapt at once. Turning it off
-    /// leaves the controller's model as it is now.
+    /// leaves the controller's model as it is now. `Adapt` with a model
+    /// borrowed from flash changes nothing (`OnlineStatus::applied` stays
+    /// `false`); [`new`](Self::new) refuses that pairing.
     pub fn set_mode(&mut self, mode: OnlineMode) {
         self.config.mode = mode;
     }
@@ -357,9 +371,9 @@ impl<const N: usize, const P: usize> OnlineEstimator<N, P> {
     /// it commanded (`StepStatus::tau`, or the drives' own report of what
     /// they applied). Never panics, never allocates; with
     /// [`OnlineMode::Off`] it returns at once.
-    pub fn update<const Q: usize, const L: usize, O: ObserverStorage<N>>(
+    pub fn update<const Q: usize, const L: usize, O: ObserverStorage<N>, M: ModelStorage<N>>(
         &mut self,
-        controller: &mut Controller<N, Q, L, O>,
+        controller: &mut Controller<N, Q, L, O, M>,
         applied_torque: &[f32; N],
     ) -> OnlineStatus {
         let mut status = OnlineStatus::default();
@@ -442,9 +456,9 @@ impl<const N: usize, const P: usize> OnlineEstimator<N, P> {
 
     /// Builds each joint's row from the filtered signals and feeds the
     /// informative ones to the least squares.
-    fn estimate_from<const Q: usize, const L: usize, O: ObserverStorage<N>>(
+    fn estimate_from<const Q: usize, const L: usize, O: ObserverStorage<N>, M: ModelStorage<N>>(
         &mut self,
-        controller: &Controller<N, Q, L, O>,
+        controller: &Controller<N, Q, L, O, M>,
         (q, qd, qdd, tau): (&[f32; N], &[f32; N], &[f32; N], &[f32; N]),
         status: &mut OnlineStatus,
     ) {
@@ -484,10 +498,13 @@ impl<const N: usize, const P: usize> OnlineEstimator<N, P> {
     /// Moves the controller's model towards the estimate, at most
     /// `upper / ramp_time` per second per parameter; returns whether it
     /// changed.
-    fn apply<const Q: usize, const L: usize, O: ObserverStorage<N>>(
+    fn apply<const Q: usize, const L: usize, O: ObserverStorage<N>, M: ModelStorage<N>>(
         &mut self,
-        controller: &mut Controller<N, Q, L, O>,
+        controller: &mut Controller<N, Q, L, O, M>,
     ) -> bool {
+        if !controller.model_is_changeable() {
+            return false;
+        }
         self.apply_countdown = self.apply_countdown.saturating_sub(1);
         if self.apply_countdown > 0 {
             return false;

@@ -3,6 +3,7 @@
 mod commissioning;
 mod controller;
 mod estimator;
+mod model_storage;
 mod modes;
 mod probe;
 mod rls;
@@ -13,14 +14,15 @@ pub use commissioning::{
     PolarityCheck, PowerUp, Progress, Refusal, Stage, POWER_UP_SETTLE,
 };
 pub use controller::{
-    CommandError, Commissioned, Computed, ConfigError, Controller, ControllerConfig, MoveError,
-    SafetyState, StepStatus, DEFAULT_FRICTION_SPEED_SCALE, DEFAULT_QUEUE, DEFAULT_TELEMETRY,
-    TIMER_PERIOD_TOLERANCE,
+    CommandError, Commissioned, Computed, ConfigError, Controller, ControllerConfig,
+    FlashModelController, MoveError, SafetyState, StepStatus, DEFAULT_FRICTION_SPEED_SCALE,
+    DEFAULT_QUEUE, DEFAULT_TELEMETRY, TIMER_PERIOD_TOLERANCE,
 };
 pub use estimator::{
     OnlineConfig, OnlineConfigError, OnlineEstimate, OnlineEstimator, OnlineMode, OnlineStatus,
     ParameterScale,
 };
+pub use model_storage::{ModelChangeError, ModelStorage};
 pub use modes::{ComputedTorqueGains, ControlMode, PdGains};
 pub use probe::{NoProbe, StepProbe, StepStage};
 pub use rls::{Rls, RowOutcome};

@@ -93,8 +93,8 @@ impl JointEncoderConfig {
     /// # Errors
     /// [`JointEncoderConfigError::Joint`] if `joint` is out of range,
     /// [`JointEncoderConfigError::Observer`] for an unstable observer.
-    pub fn from_controller<const N: usize>(
-        controller: &crate::ControllerConfig<N>,
+    pub fn from_controller<const N: usize, M: crate::ModelStorage<N>>(
+        controller: &crate::ControllerConfig<N, M>,
         joint: usize,
         counts_per_motor_rev: u32,
         bandwidth: f32,
@@ -106,7 +106,12 @@ impl JointEncoderConfig {
             output: super::SpeedOutput::Rate,
         };
         TrackingObserver::new(observer).map_err(JointEncoderConfigError::Observer)?;
-        Self::from_model(&controller.model, joint, counts_per_motor_rev, observer)
+        Self::from_model(
+            controller.model.model(),
+            joint,
+            counts_per_motor_rev,
+            observer,
+        )
     }
 
     /// The speed estimate's quantization noise, joint rad/s (m/s): one

@@ -571,7 +571,7 @@ impl<const N: usize> ObserverStorage<N> for Option<ModelObservers<N>> {
 /// use gearbot_fw::{Controller, ControllerConfig};
 /// let model = gearbot_fw::gearbot_core::presets::planar_2r::<f32>(3).unwrap();
 /// let config = ControllerConfig::computed_torque(model, 1e-3, 30.0);
-/// let lean = Controller::<2, 8, 8, NoModelObservers>::new(config.clone()).unwrap();
+/// let lean = Controller::<2, 8, 4, NoModelObservers>::new(config.clone()).unwrap();
 /// assert!(core::mem::size_of_val(&lean) < core::mem::size_of::<Controller<2>>());
 /// ```
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]

@@ -10,8 +10,8 @@ use cortex_m_rt::entry;
 use gearbot_core::{Data, Model};
 use gearbot_fw::Controller;
 use panic_never as _;
-use qemu_demo::cp;
 use qemu_demo::rig::{AbsSensor, MixedSensor, Motor};
+use qemu_demo::{cp, DemoController};
 
 /// Everything the control path takes, behind one opaque pointer.
 pub struct Inputs {
@@ -21,10 +21,13 @@ pub struct Inputs {
     d6: Data<f32, 6>,
     s2: [[f32; 2]; 3],
     s6: [[f32; 6]; 3],
-    ctl2: Controller<2>,
+    ctl2: DemoController<2>,
+    /// Owning its model: payload changes and the adapting estimator.
+    ctl2_owned: Controller<2>,
     sensors2: [MixedSensor<'static>; 2],
     motors2: [Motor<'static>; 2],
-    ctl6: Controller<6>,
+    ctl6: DemoController<6>,
+    ctl6_owned: Controller<6>,
     sensors6: [AbsSensor<'static>; 6],
     motors6: [Motor<'static>; 6],
     elapsed: u32,
@@ -81,15 +84,15 @@ fn main() -> ! {
         let _ = core::hint::black_box(cp::gb_cp_push_move_6r(&mut x.ctl6, x.move6));
         let _ = core::hint::black_box(cp::gb_cp_stream_setpoint_6r(&mut x.ctl6, x.ref6));
         let _ = core::hint::black_box(cp::gb_cp_reset_6r(&mut x.ctl6));
-        let _ = core::hint::black_box(cp::gb_cp_set_payload_6r(&mut x.ctl6, x.payload));
+        let _ = core::hint::black_box(cp::gb_cp_set_payload_6r(&mut x.ctl6_owned, x.payload));
         core::hint::black_box(cp::gb_cp_online_update_2r(
             &mut x.online2,
-            &mut x.ctl2,
+            &mut x.ctl2_owned,
             &x.tau2,
         ));
         core::hint::black_box(cp::gb_cp_online_update_6r(
             &mut x.online6,
-            &mut x.ctl6,
+            &mut x.ctl6_owned,
             &x.tau6,
         ));
     }

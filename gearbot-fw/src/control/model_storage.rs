@@ -1,0 +1,95 @@
+//! Where a [`Controller`](super::Controller) keeps its model.
+//!
+//! A 6-joint model with its rotors is about 2.9 KiB, as large as the rest
+//! of the controller together. A firmware image whose model is fixed at
+//! build time (the `robot::MODEL` static that gearbot-robot's codegen
+//! writes, placed in flash) need not copy it into RAM at all: the
+//! controller borrows it. Only the payload and friction updates
+//! ([`Controller::set_payload`](super::Controller::set_payload),
+//! [`Controller::set_friction`](super::Controller::set_friction), an
+//! adapting [`OnlineEstimator`](super::OnlineEstimator)) write to the
+//! model, and those need it in RAM.
+
+use core::fmt;
+use gearbot_core::{Model, ModelError};
+
+/// How a controller holds its `N`-joint model:
+///
+/// | type | RAM | payload and friction updates |
+/// |---|---|---|
+/// | `Model<f32, N>` (the default) | the model's size | yes |
+/// | `&'static Model<f32, N>` (a `static` in flash) | one pointer | refused: [`ModelChangeError::Fixed`] |
+/// | `&'static mut Model<f32, N>` (the board's own static RAM) | one pointer | yes |
+///
+/// The step reads the model the same way through each (one pointer away,
+/// as a field of `self` is), so the choice does not change its cost.
+pub trait ModelStorage<const N: usize> {
+    /// Whether [`model_mut`](Self::model_mut) gives the model.
+    const CHANGEABLE: bool;
+    /// The model the step uses.
+    fn model(&self) -> &Model<f32, N>;
+    /// The model to change, or `None` when it cannot change (in flash).
+    fn model_mut(&mut self) -> Option<&mut Model<f32, N>>;
+}
+
+impl<const N: usize> ModelStorage<N> for Model<f32, N> {
+    const CHANGEABLE: bool = true;
+    fn model(&self) -> &Model<f32, N> {
+        self
+    }
+    fn model_mut(&mut self) -> Option<&mut Model<f32, N>> {
+        Some(self)
+    }
+}
+
+impl<const N: usize> ModelStorage<N> for &'static Model<f32, N> {
+    const CHANGEABLE: bool = false;
+    fn model(&self) -> &Model<f32, N> {
+        self
+    }
+    fn model_mut(&mut self) -> Option<&mut Model<f32, N>> {
+        None
+    }
+}
+
+impl<const N: usize> ModelStorage<N> for &'static mut Model<f32, N> {
+    const CHANGEABLE: bool = true;
+    fn model(&self) -> &Model<f32, N> {
+        self
+    }
+    fn model_mut(&mut self) -> Option<&mut Model<f32, N>> {
+        Some(self)
+    }
+}
+
+/// Why a payload or friction update did not reach the model; the model is
+/// unchanged then.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum ModelChangeError {
+    /// The controller borrows a fixed model (`&'static Model`, in flash);
+    /// keep the model in RAM (owned, or `&'static mut`) to change it.
+    Fixed,
+    /// The model refused the new value (non-finite or negative numbers, a
+    /// joint out of range).
+    Refused(ModelError),
+}
+
+impl fmt::Display for ModelChangeError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ModelChangeError::Fixed => f.write_str(
+                "the controller's model is fixed (borrowed from flash): keep it in RAM (owned or &'static mut) to change its payload or friction",
+            ),
+            ModelChangeError::Refused(e) => write!(f, "the model refused the change: {e}"),
+        }
+    }
+}
+
+impl core::error::Error for ModelChangeError {}
+
+impl From<ModelError> for ModelChangeError {
+    fn from(e: ModelError) -> Self {
+        ModelChangeError::Refused(e)
+    }
+}
