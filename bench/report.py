@@ -258,9 +258,11 @@ if icount.exists():
     parts = [k[3] for k in rows if k[:3] == ("ram", "libm", "puma560") and k[3].startswith("controller_part_")]
     if parts:
         w()
-        w("Controller RAM by part (`Controller::ram_parts`: `size_of` of each part, with")
-        w("the default queue of 8 moves and telemetry of 8 samples; `joints` is the")
-        w("step's own per-joint state and padding):")
+        w("Controller RAM by part (`Controller::ram_parts`: `size_of` of each part) of the")
+        w("demo's `FlashModelController`: the model borrowed from flash (`model` is one")
+        w("pointer), the default queue of 8 moves and telemetry of 4 samples; `joints` is")
+        w("the step's own per-joint state and padding. A controller that owns its model")
+        w("(to change its payload or friction at run time) adds the model's bytes:")
         w()
         w("| part | planar 2R, bytes | PUMA 560, bytes |")
         w("|---|---:|---:|")
@@ -271,7 +273,12 @@ if icount.exists():
         a = rows.get(("ram", "libm", "planar_2r", "controller_bytes"))
         b = rows.get(("ram", "libm", "puma560", "controller_bytes"))
         if a is not None and b is not None:
-            w(f"| **controller** (target 1,536 / 4,096) | {a:,} | {b:,} |")
+            verdict = "met" if a <= 1536 and b <= 4096 else "not met"
+            w(f"| **controller** (target 1,536 / 4,096: {verdict}) | {a:,} | {b:,} |")
+        a = rows.get(("ram", "libm", "planar_2r", "controller_bytes_owned_model"))
+        b = rows.get(("ram", "libm", "puma560", "controller_bytes_owned_model"))
+        if a is not None and b is not None:
+            w(f"| controller owning its model | {a:,} | {b:,} |")
     w()
     w("| memory | own f32 trig | micromath |")
     w("|---|---:|---:|")

@@ -640,9 +640,16 @@ cmd_pil_image() {
     out="$(tdir)/images"
     mkdir -p "$out"
     echo "target.sh: building the PIL image for $name (about a minute the first time)" >&2
-    GEARBOT_ROBOT=$robot tcargo "$root/firmware" build --release -q --locked --bin pil >&2 ||
-        die "firmware/pil ($robot) does not build"
-    cp "$(tdir)/$TARGET/release/pil" "$out/pil-$name.elf"
+    # One build at a time: every robot's image is the same cargo output
+    # (`release/pil`), so a second build could replace it between another's
+    # build and its copy (the PIL tests run in parallel).
+    (
+        flock 9
+        GEARBOT_ROBOT=$robot tcargo "$root/firmware" build --release -q --locked --bin pil >&2 ||
+            die "firmware/pil ($robot) does not build"
+        cp "$(tdir)/$TARGET/release/pil" "$out/pil-$name.elf.part"
+        mv "$out/pil-$name.elf.part" "$out/pil-$name.elf"
+    ) 9>"$out/.pil-build.lock" || exit 1
     echo "image: $out/pil-$name.elf"
 }
 

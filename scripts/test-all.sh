@@ -75,7 +75,7 @@ if [ -x scripts/target.sh ]; then
     scripts/target.sh qemu --robot out/presets/puma560.toml
 
     step "processor-in-the-loop: the Cortex-M4F image on QEMU against the plant, vs in process"
-    cargo test --release -p host-sim --test pil -- --ignored --test-threads 1
+    cargo test --release -p host-sim --test pil -- --ignored
 fi
 
 if [ "$(git status --porcelain 2>/dev/null || true)" != "$tree_before" ]; then

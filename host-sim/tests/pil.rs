@@ -5,7 +5,9 @@
 //! install`), and build the images through `scripts/target.sh pil-image`,
 //! so they are `#[ignore]`d in the plain host test run; the test command
 //! (`scripts/test-all.sh`) runs them after the Cortex-M part with
-//! `cargo test --release -p host-sim --test pil -- --ignored`.
+//! `cargo test --release -p host-sim --test pil -- --ignored` (in
+//! parallel: each run is its own QEMU process on its own stdio serial
+//! line, and `target.sh pil-image` builds one image at a time).
 //!
 //! Why the two runs can differ at all: the firmware is the same `f32` code
 //! compiled for two targets (x86-64 SSE and Cortex-M4F VFP), both IEEE 754
@@ -74,23 +76,37 @@ fn puma_agrees() {
     agrees("puma560_move");
 }
 
-#[test]
-#[ignore = "needs QEMU and the thumbv7em toolchain; run by scripts/test-all.sh"]
-fn wire_faults_agree() {
-    for name in [
-        "fault_spi_failure",
-        "fault_encoder_parity",
-        "fault_encoder_jump",
-        "fault_encoder_freeze",
-        "fault_encoder_error_flag",
-        "quadrature",
-    ] {
+/// Each scenario agrees, and each but `quadrature` (no fault) trips.
+fn wire_scenarios_agree(names: &[&str]) {
+    for &name in names {
         let out = agrees(name);
         assert!(
             !out.summary.faults.is_empty() || name == "quadrature",
             "{name}: no fault"
         );
     }
+}
+
+// The wire faults in two tests of about equal length, so the parallel test
+// threads finish together.
+#[test]
+#[ignore = "needs QEMU and the thumbv7em toolchain; run by scripts/test-all.sh"]
+fn wire_faults_agree_spi_parity_jump() {
+    wire_scenarios_agree(&[
+        "fault_spi_failure",
+        "fault_encoder_parity",
+        "fault_encoder_jump",
+    ]);
+}
+
+#[test]
+#[ignore = "needs QEMU and the thumbv7em toolchain; run by scripts/test-all.sh"]
+fn wire_faults_agree_freeze_flag_and_quadrature() {
+    wire_scenarios_agree(&[
+        "fault_encoder_freeze",
+        "fault_encoder_error_flag",
+        "quadrature",
+    ]);
 }
 
 #[test]
