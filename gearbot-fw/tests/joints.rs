@@ -34,6 +34,12 @@ struct Plant {
     /// joint's dynamics as if this one moved freely (close enough at the
     /// small speeds of a commissioning check).
     held: [bool; 2],
+    /// A ringing the sensors see on top of `q` (what a braked joint's motor
+    /// does behind a compliant gear): amplitude per joint, rad, decayed by
+    /// `wobble_decay` every period, at 12 Hz.
+    wobble: [f64; 2],
+    wobble_decay: f64,
+    periods: u32,
 }
 
 impl Plant {
@@ -45,11 +51,18 @@ impl Plant {
             qd: [0.0; 2],
             tau: [0.0; 2],
             held: [false; 2],
+            wobble: [0.0; 2],
+            wobble_decay: 1.0,
+            periods: 0,
         }
     }
 
     /// Semi-implicit Euler at `PERIOD / SUBSTEPS`, torque held.
     fn advance(&mut self) {
+        self.periods += 1;
+        for w in &mut self.wobble {
+            *w *= self.wobble_decay;
+        }
         let h = f64::from(PERIOD) / SUBSTEPS as f64;
         for _ in 0..SUBSTEPS {
             let a = self.acceleration();
@@ -94,7 +107,9 @@ impl Plant {
 
     fn motor_counts(&self, joint: usize, counts_per_rev: u32) -> i64 {
         let ratio = self.model.gear_ratios()[joint];
-        let turns = self.q[joint] * ratio / std::f64::consts::TAU;
+        let t = f64::from(self.periods) * f64::from(PERIOD);
+        let ring = self.wobble[joint] * (std::f64::consts::TAU * 12.0 * t).sin();
+        let turns = (self.q[joint] + ring) * ratio / std::f64::consts::TAU;
         (turns * f64::from(counts_per_rev)).floor() as i64
     }
 }
@@ -699,4 +714,55 @@ fn a_reading_reads_back_what_it_holds() {
     let mut readings = [r, SensorReading::failed(SensorErrorKind::Counter)];
     assert_eq!(readings.read_joint(0), r);
     assert_eq!(readings.read_joint(1).state, Err(SensorErrorKind::Counter));
+}
+
+/// Power-up with joint 1 ringing (seen by its sensor) from the moment the
+/// checks end, 5 mrad at 12 Hz decaying by `decay` per period: the arming
+/// periods it took and the ringing left when it armed.
+fn arming_with_ringing(decay: f64) -> (usize, f64) {
+    let p = Rc::new(RefCell::new(Plant::new()));
+    let mut sensors = (abs(&p, 0), quad(&p, 1));
+    let mut drives = (SimDrive(p.clone(), 0), braked(&p, 1));
+    let mut ctl: Controller<2> = Controller::new(config()).unwrap();
+    ctl.step(&mut sensors, &mut drives, 0);
+    let mut pu = PowerUp::new(&ctl).unwrap();
+    let mut arming = 0;
+    for _ in 0..4_000 {
+        let stage = pu.step(&mut ctl, &mut sensors, &mut drives, None);
+        if stage == Stage::Arming {
+            if arming == 0 {
+                let mut plant = p.borrow_mut();
+                plant.wobble[0] = 5e-3;
+                plant.wobble_decay = decay;
+            }
+            arming += 1;
+        }
+        p.borrow_mut().advance();
+        match stage {
+            Stage::Armed => return (arming, p.borrow().wobble[0]),
+            Stage::Refused(r) => panic!("refused: {r:?}"),
+            _ => {}
+        }
+    }
+    panic!("never armed");
+}
+
+#[test]
+fn power_up_arms_only_once_the_arm_is_still() {
+    use gearbot_fw::control::{POWER_UP_MAX_SETTLE, POWER_UP_SETTLE};
+    let settle = (POWER_UP_SETTLE / PERIOD).round() as usize;
+    let max = (POWER_UP_MAX_SETTLE / PERIOD).round() as usize;
+    // (The counts include the last check's step, which reports `Arming`.)
+    let (still, _) = arming_with_ringing(1.0 - 1e-12);
+    // Still: the settle time, as before.
+    let (quiet, _) = arming_with_ringing(0.0);
+    assert_eq!(quiet, settle + 1, "a still arm arms after POWER_UP_SETTLE");
+    // Ringing that dies down (a time constant of 100 ms): armed once the
+    // ringing is within the tolerance (1 mrad of spread), then still for
+    // the settle time.
+    let (decaying, left) = arming_with_ringing((-PERIOD as f64 / 0.1).exp());
+    assert!(decaying > 3 * settle && decaying < max, "{decaying}");
+    assert!(left < 0.5e-3, "armed with {left} rad of ringing");
+    // Ringing that never stops: armed anyway after POWER_UP_MAX_SETTLE.
+    assert_eq!(still, max + 1, "{still}");
 }

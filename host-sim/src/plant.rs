@@ -573,27 +573,79 @@ impl<const N: usize> Brakes<N> {
         drive_torque: &[f64; N],
         dt: f64,
     ) {
+        if self.holding.is_none() {
+            return;
+        }
+        let g = plant.gravity_torques();
+        let m = *gearbot_core::algorithm::crba(&plant.model, &mut plant.data, &plant.q);
+        let shaft = BrakedShaft {
+            position: &plant.q,
+            speed: &plant.qd,
+            inertia: &core::array::from_fn(|j| m[j][j]),
+            load: &g,
+        };
+        self.decide(&shaft, engaged, drive_torque, dt);
+    }
+
+    /// [`update`](Self::update) with compliant gearboxes: the brakes hold
+    /// the link side (the plant's `q`), which moves on `M_jj − J_m` (the
+    /// rotor is on the motor side) and is pushed by the gear's shaft torque,
+    /// not by the drive. With the rigid joint's `M_jj` and drive torque
+    /// instead, a brake strong enough for the shoulder was taken for too
+    /// weak to stop a light wrist link within a sub-step, slipped at its
+    /// full torque, and flung the link far past zero speed.
+    pub fn update_with_gearbox(
+        &mut self,
+        plant: &mut Plant<N>,
+        gearbox: &Gearbox<N>,
+        engaged: &[bool; N],
+        dt: f64,
+    ) {
+        if self.holding.is_none() {
+            return;
+        }
+        let g = plant.gravity_torques();
+        let m = *gearbot_core::algorithm::crba(&plant.model, &mut plant.data, &plant.q);
+        let shaft_torque =
+            gearbox.shaft_torques(&plant.q, &plant.qd, &gearbox.theta, &gearbox.omega);
+        let shaft = BrakedShaft {
+            position: &plant.q,
+            speed: &plant.qd,
+            inertia: &core::array::from_fn(|j| {
+                (m[j][j] - gearbox.params[j].motor_inertia).max(f64::MIN_POSITIVE)
+            }),
+            load: &g,
+        };
+        self.decide(&shaft, engaged, &shaft_torque, dt);
+    }
+
+    /// The stick–slip decision on the shaft each brake acts on.
+    fn decide(
+        &mut self,
+        shaft: &BrakedShaft<'_, N>,
+        engaged: &[bool; N],
+        drive_torque: &[f64; N],
+        dt: f64,
+    ) {
         let Some(h) = self.holding else {
             return;
         };
-        let g = plant.gravity_torques();
-        let m = *gearbot_core::algorithm::crba(&plant.model, &mut plant.data, &plant.q);
         for j in 0..N {
             self.engaged[j] = engaged[j];
+            let qd = shaft.speed[j];
             if !engaged[j] {
                 self.locked[j] = None;
-                self.last_qd[j] = plant.qd[j];
+                self.last_qd[j] = qd;
                 continue;
             }
-            self.static_torque[j] = g[j] - drive_torque[j];
+            self.static_torque[j] = shaft.load[j] - drive_torque[j];
             let need = self.static_torque[j].abs();
-            let qd = plant.qd[j];
-            let stoppable = qd.abs() * m[j][j] <= (h - need) * dt;
+            let stoppable = qd.abs() * shaft.inertia[j] <= (h - need) * dt;
             let stopped = qd.abs() < 1e-9 || qd.signum() != self.last_qd[j].signum() || stoppable;
             if self.locked[j].is_some() && need > h {
                 self.locked[j] = None; // overloaded: slips
             } else if self.locked[j].is_none() && stopped && need <= h {
-                self.locked[j] = Some(plant.q[j]);
+                self.locked[j] = Some(shaft.position[j]);
             }
             self.last_qd[j] = qd;
         }
@@ -627,4 +679,15 @@ impl<const N: usize> Brakes<N> {
     pub fn holds(&self, j: usize) -> bool {
         self.locked.get(j).is_some_and(Option::is_some)
     }
+}
+
+/// What the brakes act on, per joint: position, speed, the inertia the
+/// brake stops and the load it holds against besides what drives the joint
+/// (gravity, against the drive on a rigid joint or the gear's shaft torque
+/// behind a compliant one).
+struct BrakedShaft<'a, const N: usize> {
+    position: &'a [f64; N],
+    speed: &'a [f64; N],
+    inertia: &'a [f64; N],
+    load: &'a [f64; N],
 }

@@ -102,7 +102,11 @@ fn the_dead_zone_is_what_quiets_the_hold() {
 /// stays stable (no fault, still running), the command smooth and the hold
 /// quiet (the same 1 % / 2 % bounds), and the gearbox visibly acts (the link
 /// lags the motor by the wind-up and play, so the true tracking error is
-/// larger than in the rigid run).
+/// larger than in the rigid run) but within reason: no joint's peak error
+/// above 20 mrad, and the arm's kinetic energy at most twice the rigid
+/// run's and 1 J. (A commissioning brake that took the light PUMA wrist
+/// link for as heavy as link and rotor together slipped at its full torque
+/// and flung the link: 142 mrad at t = 0 and 10.7 kJ in a 73 J run.)
 #[test]
 fn backlash_scenarios_stay_stable_and_quiet() {
     for (name, rigid) in [
@@ -131,6 +135,18 @@ fn backlash_scenarios_stay_stable_and_quiet() {
             "{name}: the gearbox must show in the tracking error: {} vs {}",
             peak(&out),
             peak(&r)
+        );
+        assert!(
+            peak(&out) < 20e-3,
+            "{name}: a joint's error beyond the gearbox's play: {} vs {}",
+            s.text(),
+            r.summary.text()
+        );
+        assert!(
+            s.peak_kinetic_energy <= 2.0 * r.summary.peak_kinetic_energy + 1.0,
+            "{name}: energy from nowhere: {} vs {}",
+            s.text(),
+            r.summary.text()
         );
     }
 }

@@ -551,9 +551,11 @@ impl core::fmt::Display for Refusal {
 pub enum Stage {
     /// Checking this joint's polarity.
     Commissioning(u8),
-    /// Every joint passed: disarmed steps for [`POWER_UP_SETTLE`] (the
-    /// brakes stop the last joint tested, the observers settle on the
-    /// joints at rest), then the controller arms.
+    /// Every joint passed: disarmed steps until every joint has been still
+    /// for [`POWER_UP_SETTLE`] (the brakes stop the last joint tested, what
+    /// rings behind a compliant gear dies down, the observers settle on the
+    /// joints at rest; at most [`POWER_UP_MAX_SETTLE`]), then the
+    /// controller arms.
     Arming,
     /// Armed: step the controller from now on.
     Armed,
@@ -563,8 +565,8 @@ pub enum Stage {
 
 /// Power-up as a board runs it, one [`step`](Self::step) per control period
 /// until [`Stage::Armed`]: the commissioning check of every joint
-/// ([`Commissioning`], the joints move a little), then disarmed steps for
-/// [`POWER_UP_SETTLE`], then [`Controller::arm`].
+/// ([`Commissioning`], the joints move a little), then disarmed steps until
+/// the arm has been still for [`POWER_UP_SETTLE`], then [`Controller::arm`].
 ///
 /// It takes the sensors and drives [`Controller::step`] takes: arrays or
 /// tuples ([`JointSensors`], [`JointActuators`]). A board that senses
@@ -586,15 +588,63 @@ pub enum Stage {
 pub struct PowerUp<const N: usize> {
     commissioning: Commissioning<N>,
     stage: Stage,
-    /// Disarmed steps left before arming.
+    /// The still arm's readings before arming.
     settle: u32,
+    /// Periods of [`Stage::Arming`] after which it arms, still or not.
+    max_settle: u32,
+    /// Periods spent arming.
+    waited: u32,
+    /// Each joint's readings since the arm was last seen moving: lowest and
+    /// highest position, and how many.
+    still: Stillness<N>,
+}
+
+/// The positions seen since the arm last moved by more than a tolerance.
+#[derive(Clone, Copy, Debug)]
+struct Stillness<const N: usize> {
+    lo: [f32; N],
+    hi: [f32; N],
+    count: u32,
+    /// Largest spread that counts as still, per joint (rad or m).
+    tolerance: [f32; N],
+}
+
+impl<const N: usize> Stillness<N> {
+    /// Adds a reading; the readings in a row within the tolerance (a
+    /// non-finite one is never still: `f32::max` would pass it over).
+    fn observe(&mut self, q: &[f32; N]) -> u32 {
+        let still = self.count > 0
+            && q.iter()
+                .zip(&self.lo)
+                .zip(&self.hi)
+                .zip(&self.tolerance)
+                .all(|(((x, lo), hi), tol)| x.is_finite() && hi.max(*x) - lo.min(*x) <= *tol);
+        if still {
+            for ((lo, hi), x) in self.lo.iter_mut().zip(self.hi.iter_mut()).zip(q) {
+                *lo = lo.min(*x);
+                *hi = hi.max(*x);
+            }
+            self.count = self.count.saturating_add(1);
+        } else {
+            self.lo = *q;
+            self.hi = *q;
+            self.count = u32::from(q.iter().all(|x| x.is_finite()));
+        }
+        self.count
+    }
 }
 
 /// Time between the last joint's check and arming, s: the speed
 /// estimates must have come down from the test motion (a 300 rad/s
 /// observer settles in about 15 ms), or the first step would damp a speed
-/// that is not there.
+/// that is not there. The arm must also be still for that long: every
+/// joint's reading within a tenth of the check's `min_motion` (1 mrad,
+/// 0.2 mm), so that a joint that still rings behind a compliant gear is
+/// not armed mid-swing.
 pub const POWER_UP_SETTLE: f32 = 0.05;
+
+/// The longest wait for a still arm before arming anyway, s.
+pub const POWER_UP_MAX_SETTLE: f32 = 1.0;
 
 impl<const N: usize> PowerUp<N> {
     /// The model's default test ([`CommissioningConfig::from_model`]) at
@@ -606,12 +656,28 @@ impl<const N: usize> PowerUp<N> {
         ctrl: &Controller<N, Q, L, O, M>,
     ) -> Result<Self, CommissioningError> {
         let config = CommissioningConfig::from_model(ctrl.model());
-        let settle = libm::ceilf(POWER_UP_SETTLE / ctrl.period());
+        // The period is validated positive and finite: small counts.
+        let periods = |t: f32| {
+            let n = libm::ceilf(t / ctrl.period());
+            if n >= 1.0 {
+                n as u32
+            } else {
+                1
+            }
+        };
+        let tolerance = config.min_motion.map(|m| 0.1 * m);
         Ok(Self {
             commissioning: Commissioning::new(config, ctrl.period())?,
             stage: Stage::Commissioning(0),
-            // The period is validated positive and finite: a small count.
-            settle: if settle >= 1.0 { settle as u32 } else { 1 },
+            settle: periods(POWER_UP_SETTLE),
+            max_settle: periods(POWER_UP_MAX_SETTLE),
+            waited: 0,
+            still: Stillness {
+                lo: [0.0; N],
+                hi: [0.0; N],
+                count: 0,
+                tolerance,
+            },
         })
     }
 
@@ -646,18 +712,19 @@ impl<const N: usize> PowerUp<N> {
                 }
                 Err(e) => Stage::Refused(Refusal::Commissioning(e)),
             },
-            Stage::Arming if self.settle > 0 => {
-                feed(ctrl, supply);
-                ctrl.step(sensors, drives, 0);
-                self.settle -= 1;
-                Stage::Arming
-            }
             Stage::Arming => {
                 feed(ctrl, supply);
                 ctrl.step(sensors, drives, 0);
-                match ctrl.arm() {
-                    Ok(()) => Stage::Armed,
-                    Err(e) => Stage::Refused(Refusal::Arm(e)),
+                self.waited = self.waited.saturating_add(1);
+                let q = ctrl.measured().map(|m| m.position);
+                let still = self.still.observe(&q);
+                if still <= self.settle && self.waited <= self.max_settle {
+                    Stage::Arming
+                } else {
+                    match ctrl.arm() {
+                        Ok(()) => Stage::Armed,
+                        Err(e) => Stage::Refused(Refusal::Arm(e)),
+                    }
                 }
             }
             Stage::Refused(r) => {

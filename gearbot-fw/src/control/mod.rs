@@ -11,7 +11,7 @@ mod stop;
 
 pub use commissioning::{
     dry_friction_bound, Commissioning, CommissioningConfig, CommissioningError, Polarity,
-    PolarityCheck, PowerUp, Progress, Refusal, Stage, POWER_UP_SETTLE,
+    PolarityCheck, PowerUp, Progress, Refusal, Stage, POWER_UP_MAX_SETTLE, POWER_UP_SETTLE,
 };
 pub use controller::{
     CommandError, Commissioned, Computed, ConfigError, Controller, ControllerConfig,

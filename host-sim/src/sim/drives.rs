@@ -144,8 +144,14 @@ pub fn advance_period<const N: usize>(
             };
             drv[j].joint_torque(i, motor_qd[j]) + dist[j]
         });
-        mech.brakes
-            .update(&mut mech.plant, brakes_engaged, &pushing, dt);
+        match &mech.gearbox {
+            Some(g) => mech
+                .brakes
+                .update_with_gearbox(&mut mech.plant, g, brakes_engaged, dt),
+            None => mech
+                .brakes
+                .update(&mut mech.plant, brakes_engaged, &pushing, dt),
+        }
         let br = mech.brakes;
         // Drive torques at motor-side speeds `qd`.
         let torque = |qd: &[f64; N]| -> [f64; N] {
