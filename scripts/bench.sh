@@ -29,7 +29,10 @@ cut -d' ' -f1-3 /proc/loadavg > "$out/load-start.txt" 2>/dev/null || true
 
 venv=target/bench-venv
 step "Pinocchio from PyPI into $venv" "a minute the first time, seconds after"
-if [ ! -x "$venv/bin/python" ]; then
+# A venv left by another checkout or Python (its interpreter path gone) is
+# made again.
+if ! "$venv/bin/python" -c pass 2>/dev/null || ! "$venv/bin/pip" --version >/dev/null 2>&1; then
+    rm -rf "$venv"
     python3 -m venv "$venv"
 fi
 "$venv/bin/pip" install -q "pin>=4,<5" cmeel-eigen

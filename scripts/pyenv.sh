@@ -10,8 +10,11 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 venv=target/pyenv
-if [ ! -x "$venv/bin/python" ]; then
+# A venv copied from another checkout keeps that checkout's paths in its
+# scripts' first lines: made again when its pip does not start.
+if ! "$venv/bin/python" -c pass 2>/dev/null || ! "$venv/bin/pip" --version >/dev/null 2>&1; then
     echo "pyenv: creating $venv (Pinocchio from PyPI, about 15 s)" >&2
+    rm -rf "$venv"
     python3 -m venv "$venv" >&2
 fi
 if ! "$venv/bin/python" -c 'import pinocchio, numpy' 2>/dev/null; then
