@@ -562,90 +562,57 @@ impl<const N: usize> Brakes<N> {
 
     /// Before a sub-step of `dt` s: which brakes are engaged, and which of
     /// those stick. A slipping joint sticks once its speed changes sign, or
-    /// once the torque left after holding, `τ_hold − |g_j − τ_drive,j|`,
-    /// would stop it within the sub-step (`|qd_j| M_jj ≤ (τ_hold − need) dt`):
-    /// otherwise a strong brake's `−τ_hold sign(qd)`, flipping sign between
-    /// the integrator's stages, cancels out and a slow joint creeps on.
+    /// once the torque left after holding, `τ_hold − |g_j − τ_j|`, would stop
+    /// it within the sub-step (`|qd_j| J_j ≤ (τ_hold − need) dt`): otherwise a
+    /// strong brake's `−τ_hold sign(qd)`, flipping sign between the
+    /// integrator's stages, cancels out and a slow joint creeps on.
+    ///
+    /// On a rigid joint `τ_j` is the drive's torque plus the disturbance
+    /// and `J_j = M_jj`. Behind a compliant `gearbox` the brake holds the
+    /// link side, which the gear's shaft torque pushes (plus the
+    /// disturbance) and which moves on `J_j = M_jj − J_m` (the rotor is on
+    /// the motor side): with the rigid joint's figures a brake strong
+    /// enough for the shoulder was taken for too weak to stop a light wrist
+    /// link within a sub-step, slipped at its full torque, and flung the
+    /// link far past zero speed.
     pub fn update(
         &mut self,
         plant: &mut Plant<N>,
+        gearbox: Option<&Gearbox<N>>,
         engaged: &[bool; N],
         drive_torque: &[f64; N],
-        dt: f64,
-    ) {
-        if self.holding.is_none() {
-            return;
-        }
-        let g = plant.gravity_torques();
-        let m = *gearbot_core::algorithm::crba(&plant.model, &mut plant.data, &plant.q);
-        let shaft = BrakedShaft {
-            position: &plant.q,
-            speed: &plant.qd,
-            inertia: &core::array::from_fn(|j| m[j][j]),
-            load: &g,
-        };
-        self.decide(&shaft, engaged, drive_torque, dt);
-    }
-
-    /// [`update`](Self::update) with compliant gearboxes: the brakes hold
-    /// the link side (the plant's `q`), which moves on `M_jj − J_m` (the
-    /// rotor is on the motor side) and is pushed by the gear's shaft torque,
-    /// not by the drive. With the rigid joint's `M_jj` and drive torque
-    /// instead, a brake strong enough for the shoulder was taken for too
-    /// weak to stop a light wrist link within a sub-step, slipped at its
-    /// full torque, and flung the link far past zero speed.
-    pub fn update_with_gearbox(
-        &mut self,
-        plant: &mut Plant<N>,
-        gearbox: &Gearbox<N>,
-        engaged: &[bool; N],
-        dt: f64,
-    ) {
-        if self.holding.is_none() {
-            return;
-        }
-        let g = plant.gravity_torques();
-        let m = *gearbot_core::algorithm::crba(&plant.model, &mut plant.data, &plant.q);
-        let shaft_torque =
-            gearbox.shaft_torques(&plant.q, &plant.qd, &gearbox.theta, &gearbox.omega);
-        let shaft = BrakedShaft {
-            position: &plant.q,
-            speed: &plant.qd,
-            inertia: &core::array::from_fn(|j| {
-                (m[j][j] - gearbox.params[j].motor_inertia).max(f64::MIN_POSITIVE)
-            }),
-            load: &g,
-        };
-        self.decide(&shaft, engaged, &shaft_torque, dt);
-    }
-
-    /// The stick–slip decision on the shaft each brake acts on.
-    fn decide(
-        &mut self,
-        shaft: &BrakedShaft<'_, N>,
-        engaged: &[bool; N],
-        drive_torque: &[f64; N],
+        disturbance: &[f64; N],
         dt: f64,
     ) {
         let Some(h) = self.holding else {
             return;
         };
+        let g = plant.gravity_torques();
+        let m = *gearbot_core::algorithm::crba(&plant.model, &mut plant.data, &plant.q);
+        let (pushing, rotor) = match gearbox {
+            Some(gb) => (
+                gb.shaft_torques(&plant.q, &plant.qd, &gb.theta, &gb.omega),
+                gb.params.map(|p| p.motor_inertia),
+            ),
+            None => (*drive_torque, [0.0; N]),
+        };
         for j in 0..N {
             self.engaged[j] = engaged[j];
-            let qd = shaft.speed[j];
+            let qd = plant.qd[j];
             if !engaged[j] {
                 self.locked[j] = None;
                 self.last_qd[j] = qd;
                 continue;
             }
-            self.static_torque[j] = shaft.load[j] - drive_torque[j];
+            self.static_torque[j] = g[j] - (pushing[j] + disturbance[j]);
             let need = self.static_torque[j].abs();
-            let stoppable = qd.abs() * shaft.inertia[j] <= (h - need) * dt;
+            let inertia = (m[j][j] - rotor[j]).max(f64::MIN_POSITIVE);
+            let stoppable = qd.abs() * inertia <= (h - need) * dt;
             let stopped = qd.abs() < 1e-9 || qd.signum() != self.last_qd[j].signum() || stoppable;
             if self.locked[j].is_some() && need > h {
                 self.locked[j] = None; // overloaded: slips
             } else if self.locked[j].is_none() && stopped && need <= h {
-                self.locked[j] = Some(shaft.position[j]);
+                self.locked[j] = Some(plant.q[j]);
             }
             self.last_qd[j] = qd;
         }
@@ -679,15 +646,4 @@ impl<const N: usize> Brakes<N> {
     pub fn holds(&self, j: usize) -> bool {
         self.locked.get(j).is_some_and(Option::is_some)
     }
-}
-
-/// What the brakes act on, per joint: position, speed, the inertia the
-/// brake stops and the load it holds against besides what drives the joint
-/// (gravity, against the drive on a rigid joint or the gear's shaft torque
-/// behind a compliant one).
-struct BrakedShaft<'a, const N: usize> {
-    position: &'a [f64; N],
-    speed: &'a [f64; N],
-    inertia: &'a [f64; N],
-    load: &'a [f64; N],
 }

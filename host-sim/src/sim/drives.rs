@@ -134,7 +134,7 @@ pub fn advance_period<const N: usize>(
         // The brakes decide, before the sub-step, which joints they hold
         // against the drive and disturbance torque at the current speed.
         let (_, motor_qd) = mech.motor_side();
-        let pushing: [f64; N] = core::array::from_fn(|j| {
+        let drive_torque: [f64; N] = core::array::from_fn(|j| {
             let i = if !enabled[j] {
                 0.0
             } else if inductive {
@@ -142,16 +142,16 @@ pub fn advance_period<const N: usize>(
             } else {
                 drv[j].static_current(volts[j], motor_qd[j])
             };
-            drv[j].joint_torque(i, motor_qd[j]) + dist[j]
+            drv[j].joint_torque(i, motor_qd[j])
         });
-        match &mech.gearbox {
-            Some(g) => mech
-                .brakes
-                .update_with_gearbox(&mut mech.plant, g, brakes_engaged, dt),
-            None => mech
-                .brakes
-                .update(&mut mech.plant, brakes_engaged, &pushing, dt),
-        }
+        mech.brakes.update(
+            &mut mech.plant,
+            mech.gearbox.as_ref(),
+            brakes_engaged,
+            &drive_torque,
+            &dist,
+            dt,
+        );
         let br = mech.brakes;
         // Drive torques at motor-side speeds `qd`.
         let torque = |qd: &[f64; N]| -> [f64; N] {
