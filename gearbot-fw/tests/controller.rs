@@ -4,12 +4,13 @@ use gearbot_core::algorithm::gravity_torques;
 use gearbot_core::presets::puma560;
 use gearbot_core::Data;
 use gearbot_fw::control::{CommandError, MoveError, PdGains};
-use gearbot_fw::hal::{
-    ActuatorErrorKind, Applied, JointActuator, JointSensor, JointState, SensorErrorKind,
-};
+use gearbot_fw::hal::{JointSensor, JointState, SensorErrorKind};
+
+mod support;
 use gearbot_fw::telemetry::{Overflow, Sample, Telemetry};
 use gearbot_fw::trajectory::{JointMove, Profile, PushError};
 use gearbot_fw::{ControlMode, Controller, ControllerConfig, SafetyState};
+use support::Sink;
 
 #[derive(Clone, Copy, Default)]
 struct Fixed(f32);
@@ -20,22 +21,6 @@ impl JointSensor for Fixed {
             position: self.0,
             velocity: 0.0,
         })
-    }
-}
-#[derive(Clone, Copy, Default)]
-struct Sink(f32);
-impl JointActuator for Sink {
-    type Error = ActuatorErrorKind;
-    fn set_torque(&mut self, tau: f32, _: f32) -> Result<Applied, ActuatorErrorKind> {
-        self.0 = tau;
-        Ok(Applied {
-            torque: tau,
-            saturation: Default::default(),
-        })
-    }
-    fn disable(&mut self) -> Result<(), ActuatorErrorKind> {
-        self.0 = 0.0;
-        Ok(())
     }
 }
 

@@ -10,13 +10,14 @@ use gearbot_fw::control::{
     Commissioned, ModelChangeError, OnlineConfig, OnlineConfigError, OnlineEstimator, OnlineMode,
     ParameterScale,
 };
-use gearbot_fw::hal::{
-    ActuatorErrorKind, Applied, JointActuator, JointSensor, JointState, SensorErrorKind,
-};
+use gearbot_fw::hal::{JointSensor, JointState, SensorErrorKind};
+
+mod support;
 use gearbot_fw::trajectory::{JointMove, Profile};
 use gearbot_fw::{
     Controller, ControllerConfig, FlashModelController, ModelStorage, SafetyState, StepStatus,
 };
+use support::Sink;
 
 /// A sensor that follows the commanded torque through a unit-inertia
 /// integrator, so the readings (and the step's work) differ every period.
@@ -32,22 +33,6 @@ impl JointSensor for Follower {
             position: self.q,
             velocity: self.qd,
         })
-    }
-}
-#[derive(Clone, Copy, Default)]
-struct Sink(f32);
-impl JointActuator for Sink {
-    type Error = ActuatorErrorKind;
-    fn set_torque(&mut self, tau: f32, _: f32) -> Result<Applied, ActuatorErrorKind> {
-        self.0 = tau;
-        Ok(Applied {
-            torque: tau,
-            saturation: Default::default(),
-        })
-    }
-    fn disable(&mut self) -> Result<(), ActuatorErrorKind> {
-        self.0 = 0.0;
-        Ok(())
     }
 }
 

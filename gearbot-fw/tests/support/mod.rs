@@ -1,4 +1,26 @@
-//! Shared by the closed-loop tests: the 2-joint plant's integrator.
+//! Shared by the tests: the 2-joint plant's integrator, a drive that
+//! records its torque. Each test crate uses a part of it.
+#![allow(dead_code)]
+
+use gearbot_fw::hal::{ActuatorErrorKind, Applied, JointActuator};
+
+/// A drive that keeps the last torque it was given (0 once disabled).
+#[derive(Clone, Copy, Default)]
+pub struct Sink(pub f32);
+impl JointActuator for Sink {
+    type Error = ActuatorErrorKind;
+    fn set_torque(&mut self, tau: f32, _: f32) -> Result<Applied, ActuatorErrorKind> {
+        self.0 = tau;
+        Ok(Applied {
+            torque: tau,
+            saturation: Default::default(),
+        })
+    }
+    fn disable(&mut self) -> Result<(), ActuatorErrorKind> {
+        self.0 = 0.0;
+        Ok(())
+    }
+}
 
 /// One classical Runge–Kutta (RK4) step of length `h` (s) of
 /// `q̈ = accel(q, q̇)` for a 2-joint arm, in place.
