@@ -5,7 +5,7 @@
 # with maturin and checked, the README's one-command install, pytest
 # (agreement with host-sim bit for bit and with Pinocchio, batch against
 # single calls, bad input, the GIL), the worked example, and a small run of
-# the benchmark. Everything goes under target/ and python/target/.
+# the benchmark. Everything goes under target/.
 #
 #   bash python/test.sh
 set -euo pipefail
@@ -19,17 +19,24 @@ if ! "$py" -c 'import maturin, pytest, matplotlib' 2>/dev/null; then
     "$py" -m pip install -q --disable-pip-version-check "maturin>=1.9.4,<2" "pytest>=8,<10" "matplotlib>=3.8,<4" >&2
 fi
 manifest=python/Cargo.toml
+# The workspace's target folder, not the crate's own python/target: the
+# host-sim dependency tree the workspace steps built (release for the tests,
+# dev-profile checks for clippy and docs) is reused wherever the features
+# agree, so a fresh clone builds the tree once, not twice (measured: 31
+# crates compiled here after the host tests, against 109 in a folder of its
+# own). maturin, under pip as well, takes the folder from this variable.
+export CARGO_TARGET_DIR=$PWD/target
 
 step "cargo fmt --check, clippy -D warnings, doc -D warnings (gearbot-python)"
 cargo fmt --manifest-path "$manifest" -- --check
-cargo clippy --release --manifest-path "$manifest" --all-targets -- -D warnings
-RUSTDOCFLAGS="-D warnings" cargo doc --release --manifest-path "$manifest" --no-deps -q
+cargo clippy --manifest-path "$manifest" --all-targets -- -D warnings
+RUSTDOCFLAGS="-D warnings" cargo doc --manifest-path "$manifest" --no-deps -q
 
 step "pip install ./python (the README's install command)"
 "$py" -m pip install -q --disable-pip-version-check --force-reinstall --no-deps ./python
 
 step "the wheel (maturin build --release), what is in it, installed"
-wheels=python/target/wheels
+wheels=target/wheels
 rm -rf "$wheels"
 "$bin/maturin" build --release --manifest-path "$manifest" --out "$wheels" -q
 "$py" - "$wheels" <<'PY'

@@ -114,8 +114,12 @@ shard_of() {
 
 install() {
     if [ "$(cargo mutants --version 2>/dev/null)" != "cargo-mutants $MUTANTS_VERSION" ]; then
-        echo "==> installing cargo-mutants $MUTANTS_VERSION (cargo install --locked; a few minutes, once per machine)"
-        nice -n 10 cargo install --locked cargo-mutants --version "$MUTANTS_VERSION"
+        # --debug: the tool only plants mutants and runs cargo, so its
+        # optimised build buys nothing; unoptimised it builds in half the
+        # time (measured: 56 s against 1 min 54 s on an idle 2-core machine;
+        # listing one crate's mutants then takes 1.1 s instead of 0.2 s).
+        echo "==> installing cargo-mutants $MUTANTS_VERSION (cargo install --locked --debug; about a minute, once per machine)"
+        nice -n 10 cargo install --locked --debug cargo-mutants --version "$MUTANTS_VERSION"
     fi
 }
 

@@ -9,7 +9,9 @@ if [ -n "${GEARBOT_DOC_COMMANDS:-}" ]; then
     exit 1
 fi
 
-step() { printf '\n==> %s\n' "$*"; }
+# Each step's header says how long the run has taken so far (bash's
+# SECONDS), so a CI log shows where the minutes went.
+step() { printf '\n==> [%d:%02d] %s\n' $((SECONDS / 60)) $((SECONDS % 60)) "$*"; }
 
 # A test run must leave the tree as it found it (expected outputs are
 # compared, never rewritten; everything else goes under target/).
@@ -45,13 +47,13 @@ py=$(bash scripts/pyenv.sh)
 cargo build --release -p host-sim
 "$py" tests/python/urdf_pinocchio.py target/release/host-sim
 
-# The extension crate is outside the workspace (its own lockfile and
-# target folder): its fmt, clippy and docs run here, with the wheel build,
-# the install, pytest and the worked example (python/test.sh says each).
-# Its first run builds host-sim's dependency tree again in python/target
-# (measured 29 min at a load average of 15 on 2 cores); after a change to
-# the crates it wraps, about 4 min (both measured on the shared machine).
-step "Python package: python/test.sh (wheel, install, pytest, example; first run ~30 min, then ~4)"
+# The extension crate is outside the workspace (its own lockfile): its fmt,
+# clippy and docs run here, with the wheel build, the install, pytest and
+# the worked example (python/test.sh says each). It builds into the
+# workspace's target folder, so it reuses the host-sim dependency tree the
+# steps above built: about 1.7 min here after them (measured), instead of
+# a second build of the whole tree in a folder of its own.
+step "Python package: python/test.sh (wheel, install, pytest, example; about 2 min)"
 bash python/test.sh
 
 step "every sh block of the Markdown files (scripts/doc-commands.sh)"
@@ -109,4 +111,4 @@ if [ "$(git status --porcelain 2>/dev/null || true)" != "$tree_before" ]; then
     exit 1
 fi
 
-printf '\nall checks passed\n'
+printf '\nall checks passed in %d:%02d\n' $((SECONDS / 60)) $((SECONDS % 60))

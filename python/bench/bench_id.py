@@ -83,7 +83,9 @@ def main():
         f.write(robot.to_toml())
     manifest = os.path.join(ROOT, "python", "Cargo.toml")
     subprocess.run(["cargo", "build", "--release", "-q", "--manifest-path", manifest, "--example", "rust_batch"], check=True)
-    exe = os.path.join(ROOT, "python", "target", "release", "examples", "rust_batch")
+    # python/test.sh builds into the workspace's target folder (CARGO_TARGET_DIR).
+    target = os.environ.get("CARGO_TARGET_DIR", os.path.join(ROOT, "python", "target"))
+    exe = os.path.join(target, "release", "examples", "rust_batch")
     line = subprocess.run([exe, robot_file, str(COUNT), "5"], check=True, capture_output=True, text=True).stdout
     fields = dict(kv.split("=") for kv in line.split()[1:])
     rust = float(fields["median_ns_per_state"]) * COUNT * 1e-9
