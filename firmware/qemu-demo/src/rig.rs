@@ -17,6 +17,7 @@ use core::f32::consts::TAU;
 use embedded_hal::digital::{ErrorType as PinErrorType, OutputPin};
 use embedded_hal::pwm::{ErrorType as PwmErrorType, SetDutyCycle};
 use embedded_hal::spi::{ErrorType as SpiErrorType, Operation, SpiDevice};
+use gearbot_core::Model;
 use gearbot_fw::control::{Enable, PowerUp, Stage};
 use gearbot_fw::drivers::as5047p::{self, As5047p, COUNTS_PER_REV};
 use gearbot_fw::drivers::{MotorConfig, MotorDriver, QuadratureEncoder};
@@ -302,7 +303,8 @@ pub fn quad_sensor<'w, const N: usize>(
     .map(JointEncoder::assume_referenced_at_power_up_pose_unchecked)
 }
 
-/// A motor driver on joint `j`'s wires.
+/// A motor driver on joint `j`'s wires, without the back-EMF speed bound
+/// (for a part counted alone, which has no model).
 pub fn motor<const N: usize>(wires: &Wires<N>, j: usize, config: MotorConfig) -> Option<Motor<'_>> {
     MotorDriver::new(
         MockPwm(wires.duty.get(j)?),
@@ -311,6 +313,22 @@ pub fn motor<const N: usize>(wires: &Wires<N>, j: usize, config: MotorConfig) ->
         config,
     )
     .ok()
+}
+
+/// A motor driver on joint `j`'s wires as the boards and the shared
+/// firmware builder make it: the back-EMF compensation bounded by the
+/// model's speed bound (`with_model_back_emf_bound`), so the closed-loop
+/// runs count the step a board runs, clamp included.
+pub fn bounded_motor<'w, const N: usize>(
+    wires: &'w Wires<N>,
+    j: usize,
+    config: MotorConfig,
+    model: &Model<f32, N>,
+    period: f32,
+) -> Option<Motor<'w>> {
+    motor(wires, j, config)?
+        .with_model_back_emf_bound(model, j, period)
+        .ok()
 }
 
 /// The motors as the plant sees them.

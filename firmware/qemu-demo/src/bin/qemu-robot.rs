@@ -489,8 +489,9 @@ fn run() -> Result<(), Failure> {
     let mut sensors: [AbsSensor<'_>; N] =
         try_array(|j| rig::abs_sensor(&wires, j, configs[j].gear_ratio, q0[j], PERIOD))
             .ok_or(Failure::Setup("a joint sensor configuration was refused"))?;
-    let mut drivers: [Motor<'_>; N] = try_array(|j| rig::motor(&wires, j, configs[j]))
-        .ok_or(Failure::Setup("a motor driver configuration was refused"))?;
+    let mut drivers: [Motor<'_>; N] =
+        try_array(|j| rig::bounded_motor(&wires, j, configs[j], model, PERIOD))
+            .ok_or(Failure::Setup("a motor driver configuration was refused"))?;
     let config =
         controller_config(model).ok_or(Failure::Setup("an encoder configuration was refused"))?;
     let Ok(mut ctl) = DemoController::<N>::new(config) else {

@@ -215,8 +215,8 @@ pub(crate) fn planar_2r_demo<F: Flavor>(
         MixedSensor::Quadrature(rig::quad_sensor(&wires, 1, ratios[1], q0[1], PERIOD)?),
     ];
     let mut drivers = [
-        rig::motor(&wires, 0, configs[0])?,
-        rig::motor(&wires, 1, configs[1])?,
+        rig::bounded_motor(&wires, 0, configs[0], &model, PERIOD)?,
+        rig::bounded_motor(&wires, 1, configs[1], &model, PERIOD)?,
     ];
     let tool = Vec3::zero();
     let target = Vec3::from_array([f(mv.end[0]), f(mv.end[1]), 0.0]);
@@ -386,12 +386,12 @@ pub(crate) fn puma560_demo<F: Flavor>(
         rig::abs_sensor(&wires, 5, ratios[5], q0[5], PERIOD)?,
     ];
     let mut drivers = [
-        rig::motor(&wires, 0, configs[0])?,
-        rig::motor(&wires, 1, configs[1])?,
-        rig::motor(&wires, 2, configs[2])?,
-        rig::motor(&wires, 3, configs[3])?,
-        rig::motor(&wires, 4, configs[4])?,
-        rig::motor(&wires, 5, configs[5])?,
+        rig::bounded_motor(&wires, 0, configs[0], &model, PERIOD)?,
+        rig::bounded_motor(&wires, 1, configs[1], &model, PERIOD)?,
+        rig::bounded_motor(&wires, 2, configs[2], &model, PERIOD)?,
+        rig::bounded_motor(&wires, 3, configs[3], &model, PERIOD)?,
+        rig::bounded_motor(&wires, 4, configs[4], &model, PERIOD)?,
+        rig::bounded_motor(&wires, 5, configs[5], &model, PERIOD)?,
     ];
     let noise: [f32; 6] = core::array::from_fn(|j| {
         JointEncoderConfig::from_model(
