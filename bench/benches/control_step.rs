@@ -2,8 +2,13 @@
 //! `JointSensor` trait, reference, computed torque with the full model and
 //! friction compensation, supervisor, commands through `JointActuator`,
 //! telemetry), for the planar 2R, the PUMA 560 and the 7-joint arm.
-//! The sensors report a fixed moving state and the reference is streamed at
-//! it, so the controller stays running at every iteration.
+//! The arm follows one period of a sine about the shared bench pose, a
+//! table of `PERIOD_STEPS` states the loop walks through: the sensors report
+//! the state the reference streams, so every check sees a consistent moving
+//! arm and the controller stays running at every iteration. (A fixed
+//! position with a fixed non-zero speed is not a motion: the speed observer
+//! and the tracking error drift apart, the law saturates and the supervisor
+//! stops the arm after some thousand iterations.)
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use gearbot_bench::{arm7_spec, build, state};
@@ -13,8 +18,15 @@ use gearbot_fw::trajectory::Reference;
 use gearbot_fw::{Controller, ControllerConfig, SafetyState};
 use std::hint::black_box;
 
-struct FixedSensor(JointState);
-impl JointSensor for FixedSensor {
+/// Control period, s.
+const T: f32 = 1e-3;
+/// States in the motion's period (1 s at 1 kHz).
+const PERIOD_STEPS: usize = 1000;
+/// Amplitude of the motion, rad, where the joint's speed limit allows it.
+const AMPLITUDE: f32 = 0.1;
+
+struct TableSensor(JointState);
+impl JointSensor for TableSensor {
     type Error = gearbot_fw::hal::SensorErrorKind;
     fn read(&mut self) -> Result<JointState, Self::Error> {
         Ok(black_box(self.0))
@@ -36,18 +48,30 @@ impl JointActuator for IdealDrive {
     }
 }
 
+/// One period of `q0 + a sin(ωt)` per joint, `a` at most [`AMPLITUDE`] and
+/// small enough that the peak speed `a ω` is half the joint's limit.
+fn motion<const N: usize>(model: &Model<f32, N>, q0: [f32; N]) -> Vec<Reference<N>> {
+    let w = core::f32::consts::TAU / (PERIOD_STEPS as f32 * T);
+    let a: [f32; N] = core::array::from_fn(|j| {
+        let v = model.limits()[j].velocity.unwrap_or(f32::INFINITY);
+        AMPLITUDE.min(0.5 * v / w)
+    });
+    (0..PERIOD_STEPS)
+        .map(|k| {
+            let (s, c) = (w * k as f32 * T).sin_cos();
+            Reference {
+                q: core::array::from_fn(|j| q0[j] + a[j] * s),
+                qd: core::array::from_fn(|j| a[j] * w * c),
+                qdd: core::array::from_fn(|j| -a[j] * w * w * s),
+            }
+        })
+        .collect()
+}
+
 fn step<const N: usize>(c: &mut Criterion, robot: &str, model: Model<f32, N>) {
-    let (q, mut qd, qdd) = state::<f32, N>();
-    // The model's limits stay on, so every supervisor check runs as it
-    // would on the robot: the fixed speeds are kept within half of each
-    // joint's velocity limit (the PUMA 560's shoulder allows 1.51 rad/s,
-    // the shared state asks 1.66), or the set-point is refused.
-    for (v, limit) in qd.iter_mut().zip(model.limits()) {
-        if let Some(max) = limit.velocity {
-            *v = v.clamp(-0.5 * max, 0.5 * max);
-        }
-    }
-    let config = ControllerConfig::computed_torque(model, 1e-3, 30.0);
+    let (q0, _, _) = state::<f32, N>();
+    let table = motion(&model, q0);
+    let config = ControllerConfig::computed_torque(model, T, 30.0);
     let mut ctl: Controller<N> = Controller::new(config).expect("valid config");
     for j in 0..N {
         // The bench measures the step, not commissioning.
@@ -56,24 +80,29 @@ fn step<const N: usize>(c: &mut Criterion, robot: &str, model: Model<f32, N>) {
         ));
     }
     // Arming needs a good reading of a still arm (the no-restart rule
-    // refuses a moving joint): one disarmed step at rest first, then the
-    // benchmark's speeds.
-    let mut sensors: [FixedSensor; N] = core::array::from_fn(|i| {
-        FixedSensor(JointState {
-            position: q[i],
+    // refuses a moving joint): one disarmed step at rest where the motion
+    // turns (a quarter period in: speed 0), then the motion from there.
+    let mut k = PERIOD_STEPS / 4;
+    let mut sensors: [TableSensor; N] = core::array::from_fn(|i| {
+        TableSensor(JointState {
+            position: table[k].q[i],
             velocity: 0.0,
         })
     });
     let mut drives: [IdealDrive; N] = core::array::from_fn(|_| IdealDrive(0.0));
     ctl.step(&mut sensors, &mut drives, 0);
     ctl.arm().expect("arms");
-    for (s, v) in sensors.iter_mut().zip(qd.iter()) {
-        s.0.velocity = *v;
-    }
-    let setpoint = Reference { q, qd, qdd };
     c.bench_function(&format!("control_step/{robot}/f32"), |b| {
         b.iter(|| {
-            ctl.stream_setpoint(setpoint)
+            let r = &table[k];
+            k = (k + 1) % PERIOD_STEPS;
+            for (j, s) in sensors.iter_mut().enumerate() {
+                s.0 = JointState {
+                    position: r.q[j],
+                    velocity: r.qd[j],
+                };
+            }
+            ctl.stream_setpoint(*r)
                 .expect("set-point within the limits");
             black_box(ctl.step(&mut sensors, &mut drives, 0))
         })
