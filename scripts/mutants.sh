@@ -34,9 +34,10 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-# The slice count: the whole set (about 9 650 mutants) over SHARDS gives
-# 3–4 mutants a slice, at most one a group (README "Testing" has the
-# measured cost per mutant).
+# The slice count: the whole set (about 10 500 mutants) over SHARDS gives
+# 3–5 mutants a slice: one a group, two of fw's or host-sim's where those
+# groups have more mutants than slices (README "Testing" has the measured
+# cost per mutant).
 SHARDS=3000
 MUTANTS_VERSION=25.3.1
 
@@ -92,12 +93,12 @@ own_args() {
 }
 
 # group_offset GROUP: where in the cycle the group's slices start, so that
-# the two smaller groups tested by host-sim's slow suite (pil: 221
-# mutants, commit slices 0…220; robot: 1 064, commit slices 230…1 293)
-# fall on different commits, with room for pil to grow by 9.
+# the two smaller groups tested by host-sim's slow suite (pil: 259
+# mutants, commit slices 0…258; robot: 1 066, commit slices 300…1 365)
+# fall on different commits, with room for pil to grow by 41.
 group_offset() {
     case $1 in
-        robot) echo 2770 ;;
+        robot) echo 2700 ;;
         *) echo 0 ;;
     esac
 }

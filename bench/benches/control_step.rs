@@ -92,20 +92,32 @@ fn step<const N: usize>(c: &mut Criterion, robot: &str, model: Model<f32, N>) {
     let mut drives: [IdealDrive; N] = core::array::from_fn(|_| IdealDrive(0.0));
     ctl.step(&mut sensors, &mut drives, 0);
     ctl.arm().expect("arms");
+    // The iteration, also run here twice through the whole motion before
+    // it is timed: `cargo bench -- --test` (a step of the test command)
+    // times one iteration only, and must still fail when the fixture stops
+    // the controller after some hundred.
+    let mut iteration = |k: &mut usize, sensors: &mut [TableSensor; N]| {
+        let r = &table[*k];
+        *k = (*k + 1) % PERIOD_STEPS;
+        for (j, s) in sensors.iter_mut().enumerate() {
+            s.0 = JointState {
+                position: r.q[j],
+                velocity: r.qd[j],
+            };
+        }
+        ctl.stream_setpoint(*r)
+            .expect("set-point within the limits");
+        black_box(ctl.step(sensors, &mut drives, 0))
+    };
+    for _ in 0..2 * PERIOD_STEPS {
+        let status = iteration(&mut k, &mut sensors);
+        assert!(
+            status.state == SafetyState::Running && status.faults.is_empty(),
+            "{robot}: the bench motion must keep the controller running: {status:?}"
+        );
+    }
     c.bench_function(&format!("control_step/{robot}/f32"), |b| {
-        b.iter(|| {
-            let r = &table[k];
-            k = (k + 1) % PERIOD_STEPS;
-            for (j, s) in sensors.iter_mut().enumerate() {
-                s.0 = JointState {
-                    position: r.q[j],
-                    velocity: r.qd[j],
-                };
-            }
-            ctl.stream_setpoint(*r)
-                .expect("set-point within the limits");
-            black_box(ctl.step(&mut sensors, &mut drives, 0))
-        })
+        b.iter(|| iteration(&mut k, &mut sensors))
     });
     assert_eq!(
         ctl.state(),
