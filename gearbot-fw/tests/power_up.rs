@@ -448,6 +448,47 @@ fn no_stop_within_the_travel_is_refused_braked() {
     assert!(!rig.sensors.0.homed());
 }
 
+/// A back-off that cannot finish (the distance beyond what the travel's
+/// step budget covers) times out after the budget, to the step: `max_steps`
+/// back-off steps are allowed after the one that references the joint at
+/// the stop, the next is refused, braked.
+#[test]
+fn a_back_off_that_cannot_finish_times_out_after_exactly_its_step_budget() {
+    const BUDGET: u32 = 400;
+    let mut r = referencing();
+    r.travel.max_steps = BUDGET;
+    // 0.2 rad/s for 400 steps is 0.08 rad: 0.5 rad is out of reach.
+    r.back_off = 0.5;
+    let mut rig = Rig::new(STOP + 0.02, Some(r), false);
+    rig.step();
+    rig.pu.enable(&mut rig.ctl).unwrap();
+    let mut referenced_at = None;
+    for k in 0..10_000u32 {
+        let stage = rig.step();
+        if referenced_at.is_none() && rig.sensors.0.homed() {
+            referenced_at = Some(k);
+        }
+        if let Stage::Refused(refusal) = stage {
+            assert_eq!(
+                refusal,
+                Refusal::Referencing {
+                    joint: 0,
+                    error: ReferencingError::Timeout
+                }
+            );
+            let at = referenced_at.expect("referenced at the stop first");
+            assert_eq!(
+                k - at,
+                BUDGET + 1,
+                "referenced at step {at}, refused at {k}"
+            );
+            assert!(rig.all_off());
+            return;
+        }
+    }
+    panic!("no refusal");
+}
+
 #[test]
 fn referencing_settings_out_of_range_are_refused() {
     let ctl: Controller<2> = Controller::new(config()).unwrap();

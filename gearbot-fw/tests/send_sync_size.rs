@@ -196,3 +196,32 @@ fn sizes() {
         assert_eq!(&drivers[..], &expected[..], "update the crate docs' table");
     }
 }
+
+/// `ram_parts` names every part of a controller: the parts add up to its
+/// `size_of` (the last, `joints`, is the rest: the step's own state and the
+/// padding), for each storage and joint count a board uses.
+#[test]
+fn the_ram_parts_add_up_to_the_controller() {
+    fn check(what: &str, parts: [(&str, usize); 9], size: usize) {
+        let sum: usize = parts.iter().map(|p| p.1).sum();
+        assert_eq!(sum, size, "{what}: {parts:?}");
+        let (name, joints) = parts[8];
+        assert_eq!(name, "joints");
+        assert!(joints > 0 && joints < size / 2, "{what}: {parts:?}");
+    }
+    check(
+        "Controller<2>",
+        Controller::<2>::ram_parts(),
+        size_of::<Controller<2>>(),
+    );
+    check(
+        "Controller<6>",
+        Controller::<6>::ram_parts(),
+        size_of::<Controller<6>>(),
+    );
+    check(
+        "FlashModelController<6>",
+        FlashModelController::<6>::ram_parts(),
+        size_of::<FlashModelController<6>>(),
+    );
+}

@@ -98,6 +98,9 @@ fn joint_encoder_position_for_far_zero_offsets() {
             fail_next: false,
         };
         let mut enc = JointEncoder::new(sim, cfg).unwrap();
+        // The offset in use is the configured one (what a board stores
+        // as the joint's reference).
+        assert_eq!(enc.zero_offset(), zero_offset);
         // The first read starts the count at the raw value (100); the
         // offset's own 100 counts vanish in f32 at these magnitudes.
         let q = enc.read().unwrap().position;
