@@ -158,3 +158,41 @@ impl<T: Real> Mul for Mat3<T> {
         r
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn close(a: &Mat3<f64>, b: &Mat3<f64>) -> bool {
+        a.m.iter()
+            .flatten()
+            .zip(b.m.iter().flatten())
+            .all(|(x, y)| (x - y).abs() < 1e-12)
+    }
+
+    #[test]
+    fn axis_angle_is_the_elementary_rotation_about_each_axis() {
+        for angle in [0.3, -1.2, 2.9] {
+            let about = |k| Mat3::from_axis_angle(k, angle);
+            assert!(close(&about(Vec3::unit_x()), &Mat3::rot_x(angle)));
+            assert!(close(&about(Vec3::unit_y()), &Mat3::rot_y(angle)));
+            assert!(close(&about(Vec3::unit_z()), &Mat3::rot_z(angle)));
+        }
+    }
+
+    /// Every entry, off an axis too: `R v = v cos θ + (k × v) sin θ +
+    /// k (k·v)(1 − cos θ)` for each basis vector `v` (the columns of `R`).
+    #[test]
+    fn axis_angle_rotates_as_rodrigues_formula_says() {
+        let n = (0.36f64 + 0.64 + 0.25).sqrt();
+        let k = Vec3::new(0.6 / n, -0.8 / n, 0.5 / n);
+        let angle = 0.7f64;
+        let (s, c) = angle.sin_cos();
+        let r = Mat3::from_axis_angle(k, angle);
+        for v in [Vec3::unit_x(), Vec3::unit_y(), Vec3::unit_z()] {
+            let want = v.scale(c) + k.cross(v).scale(s) + k.scale(k.dot(v) * (1.0 - c));
+            let got = r.mul_vec(v);
+            assert!((got - want).norm() < 1e-12, "{v:?}: {got:?} vs {want:?}");
+        }
+    }
+}
