@@ -117,6 +117,29 @@ fn check_prints_the_per_joint_table_at_the_home_pose() {
     cli(&["check", robot.to_str().unwrap()]).unwrap();
 }
 
+/// The worst-gravity column searches the poses inside the limits: one
+/// link of 1 kg, 0.3 m from a joint whose axis is across gravity, holds
+/// `1 × 9.81 × 0.3 = 2.943` N·m at `q = 0`, the middle of its limits, and
+/// less everywhere else (`|cos q|`; 1.59 N·m at either limit). The search
+/// covers the 3 grid poses of the joint and 512 more.
+#[test]
+fn check_finds_the_worst_gravity_torque_inside_the_limits() {
+    let dir = temp_dir("walk-worst-g");
+    let robot = dir.join("r.toml");
+    std::fs::write(
+        &robot,
+        "gravity = [0.0, -9.81, 0.0]\n[[joints]]\nkind = \"revolute\"\ngeometry.dh = { a = 0.3 }\n\
+         limits = { position = [-1.0, 1.0], torque = 10.0 }\n\
+         link = { mass = 1.0, inertia = [0.001, 0.001, 0.001] }\n",
+    )
+    .unwrap();
+    let spec = host_sim::robot_file::load_robot(&robot).unwrap();
+    let t = host_sim::check_report::table(&robot, &spec).unwrap();
+    let row = t.lines().nth(1).unwrap();
+    assert!(row.contains("2.943  7.06 (71 %)"), "{t}");
+    assert!(t.contains("over 515 poses inside the limits"), "{t}");
+}
+
 #[test]
 fn a_home_on_a_limit_is_refused_and_one_inside_is_not() {
     let dir = temp_dir("walk-home");
