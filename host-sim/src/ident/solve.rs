@@ -433,3 +433,51 @@ fn solve_qp(p: &CscMatrix<f64>, q: &[f64], rows: &[(Vec<f64>, f64)], n: usize) -
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use gearbot_core::presets::planar_2r_spec;
+
+    /// The fit pulled towards a θ whose first link has a negative mass
+    /// (an identity normal matrix: the residual is `‖θ − θ_target‖²`)
+    /// ends on that link's bound, and the bound is the documented margin:
+    /// `J(θ) ⪰ MARGIN · Ĵ` with `Ĵ` the nominal pseudo-inertia (made
+    /// positive definite by a millionth of its trace), not a bound at 0.
+    #[test]
+    fn the_fit_keeps_each_link_its_margin_of_the_nominal_pseudo_inertia() {
+        let spec = planar_2r_spec::<f64>(3).expect("preset");
+        let set = ParamSet::<2>::new(&spec).expect("parameters");
+        let p = set.len();
+        let base = BaseParams::of_matrix(&DMatrix::identity(p, p));
+        let nom = set.nominal();
+        let mass = set
+            .params
+            .iter()
+            .position(|q| q.name == "L1.m")
+            .expect("L1.m");
+        let mut target = nom.clone();
+        target[mass] = -nom[mass];
+        let h = DMatrix::identity(p, p);
+        let g = DVector::from_column_slice(&target);
+        let fit = constrained(&set, &base, &h, &g, 0.0, &target).expect("solves");
+        assert_eq!(
+            fit.links_at_bound,
+            vec![0],
+            "only the first link is pulled out"
+        );
+        let jn = pseudo_inertia(&set.own_link_affine(&nom, 0));
+        let j = pseudo_inertia(&set.own_link_affine(&fit.theta, 0));
+        let margin = SymmetricEigen::new(j - jn * MARGIN).eigenvalues.min();
+        let tol = 1e-9 * jn.trace();
+        assert!(margin >= -tol, "J − {MARGIN} Ĵ has eigenvalue {margin:e}");
+        assert!(
+            margin <= 1e-6 * jn.trace(),
+            "on the bound, not inside: {margin:e}"
+        );
+        // The other link is where the target put it (the nominal).
+        let j2 = pseudo_inertia(&set.own_link_affine(&fit.theta, 1));
+        let j2n = pseudo_inertia(&set.own_link_affine(&nom, 1));
+        assert!((j2 - j2n).abs().max() <= 1e-6 * j2n.trace());
+    }
+}
