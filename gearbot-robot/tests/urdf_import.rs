@@ -431,6 +431,19 @@ fn unsupported_structures_are_refused_clearly() {
          and prismatic joints can move; hold it with --lock free=0 (a fixed base at its origin) \
          or choose another --tip"
     );
+    // Held as the message says, at its origin, it is a fixed base; held
+    // anywhere else, it is refused (a floating joint has no one axis a
+    // value could be along).
+    let mut p = vec![link("a"), link("b"), link("c")];
+    p.push(joint("free", "floating", "a", "b"));
+    p.push(joint("j1", "revolute", "b", "c"));
+    let i = ok(&robot(&p), &opts(None, &[("free", 0.0)]));
+    assert_eq!(i.chain.len(), 1);
+    let e = err(&robot(&p), &opts(None, &[("free", 0.5)]));
+    assert_eq!(
+        e.message,
+        "--lock free=0.5: joint `free` is floating: it can only be held at its origin (0)"
+    );
     // Nine moving joints.
     let mut p: Vec<String> = (0..10).map(|k| link(&format!("l{k}"))).collect();
     for k in 0..9 {
