@@ -35,10 +35,10 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 # The slice count: the whole set (about 10 500 mutants) over SHARDS gives
-# 3–5 mutants a slice: one a group, two of fw's or host-sim's where those
-# groups have more mutants than slices (README "Testing" has the measured
-# cost per mutant).
-SHARDS=3000
+# 0–5 mutants a slice, at most one a group, 1.75 on average (README
+# "Testing" has the measured cost per mutant: a host-sim mutant, in 65 %
+# of the slices, costs about 2 min of the CI run).
+SHARDS=6000
 MUTANTS_VERSION=25.3.1
 
 mode=groups
@@ -94,8 +94,8 @@ own_args() {
 
 # group_offset GROUP: where in the cycle the group's slices start, so that
 # the two smaller groups tested by host-sim's slow suite (pil: 259
-# mutants, commit slices 0…258; robot: 1 066, commit slices 300…1 365)
-# fall on different commits, with room for pil to grow by 41.
+# mutants, commit slices 0…258; robot: 1 066, commit slices 3 300…4 365)
+# fall on different commits.
 group_offset() {
     case $1 in
         robot) echo 2700 ;;
