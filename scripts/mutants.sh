@@ -5,7 +5,8 @@
 # (release builds). The whole set is cut into SHARDS slices; CI runs one
 # slice per commit, so that every mutant is tried over SHARDS runs.
 #
-#   scripts/mutants.sh --ci          the slice of HEAD, in place (what
+#   scripts/mutants.sh --ci          the slice of HEAD, in place, each
+#                                    crate's own tests first (what
 #                                    scripts/test-all.sh runs; minutes)
 #   scripts/mutants.sh --which [REV] print the slice REV (default HEAD)
 #                                    selects and its mutants, run nothing
@@ -280,8 +281,19 @@ case $mode in
         install
         # In place (the tree is restored after each mutant; the build reuses
         # target/ from the host tests), no baseline (the host tests just
-        # passed).
-        run_slice "$(shard_of HEAD)" --in-place --baseline skip
+        # passed). Each crate's own tests first, and only their survivors
+        # against the larger set (sample's two passes): a pil, robot or core
+        # mutant its crate's tests catch costs no rebuild of host-sim's or
+        # gearbot-tests' test binaries (measured: a pil mutant 1 min 49 s
+        # against host-sim's tests, seconds against its own).
+        k=$(shard_of HEAD)
+        shard=$k
+        echo "==> mutation slice $k/$SHARDS"
+        bad=0
+        for g in "${groups[@]}"; do
+            sample "$g" "$(group_shard "$g" "$k")/$SHARDS" || bad=1
+        done
+        exit $bad
         ;;
     shard)
         install

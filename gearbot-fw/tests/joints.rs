@@ -406,6 +406,10 @@ fn either_forwards_every_provided_method() {
     let mut s: Either<Odd, Abs> = Either::Left(Odd);
     assert!(!s.homed());
     assert_eq!(s.resolution(), Some(0.125));
+    // Odd keeps the trait's defaults for these two: it cannot take a
+    // reference (false), and its source is the default one.
+    assert!(!s.set_reference(0.3));
+    assert_eq!(s.position_source(), Odd.position_source());
     assert_eq!(
         gearbot_fw::hal::SensorError::kind(&s.read().unwrap_err()),
         SensorErrorKind::Parity
