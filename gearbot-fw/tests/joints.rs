@@ -410,6 +410,14 @@ fn either_forwards_every_provided_method() {
     // reference (false), and its source is the default one.
     assert!(!s.set_reference(0.3));
     assert_eq!(s.position_source(), Odd.position_source());
+    // And the encoder's own answers: no reference before its first
+    // reading, one after it (and then that position).
+    let p = Rc::new(RefCell::new(Plant::new()));
+    let mut e: Either<Odd, Abs> = Either::Right(abs(&p, 0));
+    assert!(!e.set_reference(0.3));
+    e.read().unwrap();
+    assert!(e.set_reference(0.3));
+    assert!((e.read().unwrap().position - 0.3).abs() < 1e-3);
     assert_eq!(
         gearbot_fw::hal::SensorError::kind(&s.read().unwrap_err()),
         SensorErrorKind::Parity

@@ -38,6 +38,11 @@ const MARGIN: f64 = 0.95;
 
 /// Runs `excite` from `center`; returns `q` per joint per CSV row.
 fn excite(name: &str, center: [f64; 2], seed: u64) -> Vec<[f64; 2]> {
+    excite_periods(name, center, seed, 1)
+}
+
+/// [`excite`] over `periods` periods of the trajectory.
+fn excite_periods(name: &str, center: [f64; 2], seed: u64, periods: u32) -> Vec<[f64; 2]> {
     let dir = temp_dir(name);
     let robot = dir.join("robot.toml");
     std::fs::write(&robot, ROBOT).unwrap();
@@ -45,6 +50,7 @@ fn excite(name: &str, center: [f64; 2], seed: u64) -> Vec<[f64; 2]> {
     // `=`: a value that starts with `-` is not an option.
     let center = format!("--center={},{}", center[0], center[1]);
     let seed = seed.to_string();
+    let periods = periods.to_string();
     cli(&[
         "excite",
         "--robot",
@@ -57,7 +63,7 @@ fn excite(name: &str, center: [f64; 2], seed: u64) -> Vec<[f64; 2]> {
         "--iterations",
         "30",
         "--periods",
-        "1",
+        &periods,
         "--rate",
         "500",
         // Speed and acceleration far from binding: the position limit sets
@@ -134,4 +140,26 @@ fn the_middle_of_the_range_uses_the_same_margin() {
     let center = [0.75, -1.1];
     let rows = excite("middle", center, 3);
     check(center, &rows);
+}
+
+/// The log covers every period asked for: two periods are twice the rows
+/// of one (the one shared end sample aside), the second a copy of the first.
+#[test]
+fn two_periods_are_twice_the_log_of_one() {
+    let center = [0.75, -1.1];
+    let one = excite_periods("one-period", center, 3, 1);
+    let two = excite_periods("two-periods", center, 3, 2);
+    assert_eq!(
+        two.len() - 1,
+        2 * (one.len() - 1),
+        "{} vs {}",
+        two.len(),
+        one.len()
+    );
+    let n = one.len() - 1;
+    for (k, (a, b)) in two.iter().zip(&two[n..]).enumerate() {
+        for (x, y) in a.iter().zip(b) {
+            assert!((x - y).abs() < 1e-9, "row {k}");
+        }
+    }
 }

@@ -368,16 +368,7 @@ fn outputs_never_replace_an_input() {
     let log = small_log("inputs.csv", sine, "t,q1,q2,tau1,tau2", 3000);
     let before = std::fs::read(&log).unwrap();
     let l = log.to_string_lossy().to_string();
-    let (ok, text) = common::host_sim_bin(&[
-        "identify",
-        "--preset",
-        "planar_2r",
-        "--data",
-        &l,
-        "--out",
-        &l,
-        "--force",
-    ]);
+    let (ok, text) = common::identify_planar_2r(&log, &log, &[]);
     assert!(!ok && text.contains("is the --data file"), "{text}");
     assert_eq!(std::fs::read(&log).unwrap(), before);
     let robot = dir().join("robot_in.toml");
@@ -419,21 +410,11 @@ fn identified_file_from_a_measured_log_goes_through_codegen() {
     write_measured(&log, &truth, &f, 8.0, &measured(true), 9);
     let out = dir().join("codegen_identified.toml");
     let rs = dir().join("codegen_identified.rs");
-    let (l, o, r) = (
-        log.to_string_lossy().to_string(),
+    let (o, r) = (
         out.to_string_lossy().to_string(),
         rs.to_string_lossy().to_string(),
     );
-    let (ok, text) = common::host_sim_bin(&[
-        "identify",
-        "--preset",
-        "planar_2r",
-        "--data",
-        &l,
-        "--out",
-        &o,
-        "--force",
-    ]);
+    let (ok, text) = common::identify_planar_2r(&log, &out, &[]);
     assert!(ok, "{text}");
     // The firmware build's own code generator takes the file as it is.
     let (ok, text) = common::host_sim_bin(&["codegen", &o, "--out", &r, "--force"]);

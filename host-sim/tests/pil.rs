@@ -16,17 +16,14 @@
 //! operations differently; the bound below is what the issue allows
 //! (1e-3 rad), and the runs measured so far agree exactly.
 
+mod common;
+
+use common::scenario_file as file;
 use host_sim::pil;
 use host_sim::scenario;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 const BOUND: f64 = 1e-3;
-
-fn file(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("scenarios")
-        .join(format!("{name}.toml"))
-}
 
 /// Runs `name` on the emulated MCU and in process; checks they agree.
 fn agrees(name: &str) -> host_sim::sim::RunOutput {

@@ -5,25 +5,14 @@
 //! disarmed and braked and stays so without an enable edge (with one, it
 //! commissions again, and the next edge arms).
 
+mod common;
+
+use common::{load_scenario as load, run_scenario as run, scenario_file as file};
 use gearbot_fw::SafetyState;
-use host_sim::scenario::{self, Resolved, Scenario};
-use host_sim::sim::{self, RunOutput};
+use host_sim::scenario::Scenario;
+use host_sim::sim::RunOutput;
 use std::f64::consts::TAU;
-use std::path::{Path, PathBuf};
-
-fn file(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("scenarios")
-        .join(format!("{name}.toml"))
-}
-
-fn load(name: &str) -> Resolved {
-    scenario::load(Some(&file(name))).unwrap_or_else(|e| panic!("{e}"))
-}
-
-fn run(name: &str) -> RunOutput {
-    sim::run(&load(name), false).unwrap()
-}
+use std::path::Path;
 
 /// `(t, value)` of column `c` for the rows with `t` in `[from, to]`.
 fn rows(out: &RunOutput, c: &str, from: f64, to: f64) -> Vec<(f64, f64)> {

@@ -2,19 +2,16 @@
 //! by the summary's own figures (`host_sim::quality`), and the gearbox
 //! plant (backlash, compliance) they are also shown on.
 
+mod common;
+
+use common::scenario_file as file;
 use gearbot_core::presets::{planar_2r_spec, puma560_spec};
 use gearbot_core::{CoulombModel, Data};
 use gearbot_fw::SafetyState;
 use host_sim::plant::{Gearbox, GearboxParams, Plant};
 use host_sim::scenario::{self, Scenario};
 use host_sim::sim::{self, RunOutput};
-use std::path::{Path, PathBuf};
-
-fn file(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("scenarios")
-        .join(format!("{name}.toml"))
-}
+use std::path::Path;
 
 /// Runs a shipped scenario with `extra` lines added to its `[control]`
 /// table (empty: as shipped).

@@ -3,20 +3,12 @@
 //! with a no-trip case (the same run with the fault shortened or weakened),
 //! and a brake that holds a loaded arm after a torque-off fault.
 
+mod common;
+
+use common::load_scenario as load;
 use gearbot_fw::SafetyState;
-use host_sim::scenario::{self, FaultKindSpec, Resolved};
+use host_sim::scenario::{FaultKindSpec, Resolved};
 use host_sim::sim::{self, RunOutput};
-use std::path::{Path, PathBuf};
-
-fn file(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("scenarios")
-        .join(format!("{name}.toml"))
-}
-
-fn load(name: &str) -> Resolved {
-    scenario::load(Some(&file(name))).unwrap_or_else(|e| panic!("{e}"))
-}
 
 fn run(r: &Resolved) -> RunOutput {
     sim::run(r, false).unwrap()

@@ -2,21 +2,11 @@
 //! against the simulated arm. Each runs a shipped file from `scenarios/`.
 
 mod common;
+use common::{run_scenario as run, scenario_file as file};
 use gearbot_fw::SafetyState;
 use host_sim::scenario::{self, Scenario};
 use host_sim::sim::{self, RunOutput};
-use std::path::{Path, PathBuf};
-
-fn file(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("scenarios")
-        .join(format!("{name}.toml"))
-}
-
-fn run(name: &str) -> RunOutput {
-    let r = scenario::load(Some(&file(name))).unwrap_or_else(|e| panic!("{e}"));
-    sim::run(&r, false).unwrap()
-}
+use std::path::Path;
 
 /// Largest |error| of joint `j` over the rows with `t` in `[from, to]`.
 fn peak_error(out: &RunOutput, j: usize, from: f64, to: f64) -> f64 {

@@ -4,18 +4,11 @@
 //! plain torque off. The bus is `[drive] bus_capacitance`'s `DcBus`, the
 //! firmware reads its voltage.
 
-use gearbot_fw::SafetyState;
-use host_sim::scenario;
-use host_sim::sim::{self, RunOutput};
-use std::path::Path;
+mod common;
 
-fn run(name: &str) -> RunOutput {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("scenarios")
-        .join(format!("{name}.toml"));
-    let r = scenario::load(Some(&path)).unwrap_or_else(|e| panic!("{e}"));
-    sim::run(&r, false).unwrap()
-}
+use common::run_scenario as run;
+use gearbot_fw::SafetyState;
+use host_sim::sim::RunOutput;
 
 /// `(t, supply, |qd2|)` of every logged step from `from` s.
 fn bus_and_speed(out: &RunOutput, from: f64) -> Vec<(f64, f64, f64)> {

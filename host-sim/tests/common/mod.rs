@@ -10,10 +10,14 @@ pub fn scenario_file(name: &str) -> PathBuf {
         .join(format!("{name}.toml"))
 }
 
+/// A shipped scenario, loaded and resolved (an error fails the test).
+pub fn load_scenario(name: &str) -> host_sim::scenario::Resolved {
+    host_sim::scenario::load(Some(&scenario_file(name))).unwrap_or_else(|e| panic!("{e}"))
+}
+
 /// Runs a shipped scenario in process (a load or run error fails the test).
 pub fn run_scenario(name: &str) -> host_sim::sim::RunOutput {
-    let r = host_sim::scenario::load(Some(&scenario_file(name))).unwrap_or_else(|e| panic!("{e}"));
-    host_sim::sim::run(&r, false).unwrap()
+    host_sim::sim::run(&load_scenario(name), false).unwrap()
 }
 
 /// A fresh, empty temporary folder for one test.
