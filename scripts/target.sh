@@ -4,7 +4,10 @@
 #   scripts/target.sh install   toolchain, QEMU and LLVM tools (apt, idempotent, needs root)
 #   scripts/target.sh build     gearbot-core / gearbot-fw as thumbv7em libraries
 #                               (default, defmt, micromath; gearbot-fw also
-#                               with embedded-hal-async)
+#                               with embedded-hal-async), type-checked
+#                               (`cargo check`: the images and boards below
+#                               build default, micromath and
+#                               embedded-hal-async through to machine code)
 #   scripts/target.sh check     no panic path (panic-never link), no soft-float double
 #                               routine (__aeabi_d*, __*df*) and no indirect call reachable
 #                               from the control path (the step and the command handlers
@@ -172,7 +175,11 @@ tdir() {
 }
 
 cmd_build() {
-    say "gearbot-core and gearbot-fw as $TARGET libraries ($ROUTE route)"
+    say "gearbot-core and gearbot-fw as $TARGET libraries, every feature combination checked ($ROUTE route)"
+    # `check`, not `build`: code generation of each library on its own
+    # proves nothing the linked images of `qemu` and `board` do not (they
+    # compile default, micromath and embedded-hal-async to machine code),
+    # and seven optimised builds cost about two CPU-minutes (measured).
     local combos=(
         "gearbot-core|"
         "gearbot-core|defmt"
@@ -186,9 +193,9 @@ cmd_build() {
         local pkg=${c%%|*} feat=${c#*|}
         echo "    $pkg ${feat:-(no features)}"
         if [ -n "$feat" ]; then
-            tcargo "$root" build --release -q -p "$pkg" --lib --features "$feat" || die "$pkg --features $feat does not build for $TARGET"
+            tcargo "$root" check --release -q -p "$pkg" --lib --features "$feat" || die "$pkg --features $feat does not compile for $TARGET"
         else
-            tcargo "$root" build --release -q -p "$pkg" --lib || die "$pkg does not build for $TARGET"
+            tcargo "$root" check --release -q -p "$pkg" --lib || die "$pkg does not compile for $TARGET"
         fi
     done
 }

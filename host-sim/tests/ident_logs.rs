@@ -211,6 +211,56 @@ fn several_logs_and_folds_over_segments() {
     assert!(format!("{e}").contains("--folds 7"), "{e}");
 }
 
+/// `--prior-weight` pulls the fit towards the nominal robot, as much as
+/// it says: none leaves the identified robot where the data put it, a
+/// heavy prior holds it at the nominal one (its held-out error is the
+/// nominal robot's), one between lands between; each is a finished fit,
+/// reported as regularised.
+#[test]
+fn the_prior_weight_pulls_towards_the_nominal_robot_as_much_as_it_says() {
+    let spec = presets::planar_2r_spec(3).unwrap();
+    let truth = Model::new(&hidden(&spec)).unwrap();
+    let f = common::excitation_2(&spec, 1);
+    let log = dir().join("prior.csv");
+    write_measured(&log, &truth, &f, 12.0, &measured(true), 6);
+    let inputs = Inputs {
+        data: vec![log],
+        window: Some((8.0, 10.0)),
+        ..Inputs::default()
+    };
+    let nominal = AnySpec::from(spec.clone());
+    let held_out = |prior: f64| {
+        let fo = FitOptions {
+            prior_weight: prior,
+            ..FitOptions::default()
+        };
+        let out = identify_with(&nominal, &inputs, options(), &fo).unwrap();
+        assert_eq!(
+            out.report.contains("regularised towards the nominal robot"),
+            prior > 0.0,
+            "{}",
+            out.report
+        );
+        assert!(
+            out.report.contains("fitted subject to it (not projected)"),
+            "{}",
+            out.report
+        );
+        let s = out.scores.unwrap();
+        (s.total(0), s.total(2))
+    };
+    let (nominal_err, free) = held_out(0.0);
+    let (_, some) = held_out(0.3);
+    let (_, heavy) = held_out(1e6);
+    assert!(free < 0.03 && nominal_err > 0.05, "{free} {nominal_err}");
+    assert!(
+        (heavy - nominal_err).abs() < 0.05 * nominal_err,
+        "a heavy prior keeps the nominal robot: {heavy} vs {nominal_err}"
+    );
+    eprintln!("held-out: nominal {nominal_err}, free {free}, prior 0.3 {some}, heavy {heavy}");
+    assert!(free < some && some < heavy, "{free} < {some} < {heavy}");
+}
+
 fn small_log(
     name: &str,
     body: impl Fn(usize, f64) -> String,

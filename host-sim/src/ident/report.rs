@@ -174,9 +174,16 @@ pub fn write<const N: usize>(
 
 fn write_fit<const N: usize>(r: &mut String, set: &ParamSet<N>, est: &Estimate, fo: &FitOptions) {
     let f = &est.fit;
+    let how = match f.stalled {
+        None => "fitted subject to it (not projected)".to_string(),
+        Some(k) => format!(
+            "fitted subject to it up to cutting-plane round {k}, whose QP the solver could not finish (nearly parallel cuts), so the fit is round {}'s, clipped onto the physical set (below)",
+            k - 1
+        ),
+    };
     let _ = writeln!(
         r,
-        "\nphysical consistency: fitted subject to it (not projected): per link pseudo-inertia ⪰ {MARGIN:e} × nominal, rotor/gear inertias ≥ 0, friction ≥ 0; clarabel QP, {} round(s) of cutting planes, {} constraint rows",
+        "\nphysical consistency: {how}: per link pseudo-inertia ⪰ {MARGIN:e} × nominal, rotor/gear inertias ≥ 0, friction ≥ 0; clarabel QP, {} round(s) of cutting planes, {} constraint rows",
         f.rounds, f.cuts
     );
     let links: Vec<String> = f

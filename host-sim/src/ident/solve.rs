@@ -154,6 +154,10 @@ pub struct Constrained {
     pub params_at_bound: Vec<usize>,
     /// Largest relative change of the final rounding clip (0: none).
     pub clip: f64,
+    /// The cutting-plane round whose QP the solver could not finish (with
+    /// every ridge tried): the fit is the round before's, which the final
+    /// clip makes physical (`None`: every round solved).
+    pub stalled: Option<usize>,
 }
 
 /// The pseudo-inertia `J = [[½ tr(I) 1 − I, h], [hᵀ, m]]` of mass
@@ -261,14 +265,19 @@ pub fn constrained<const N: usize>(
 ) -> Result<Constrained> {
     // A problem whose unexcited directions make the interior-point
     // iteration fail numerically is retried with a firmer ridge (reported).
-    let mut last = None;
+    // A fit whose cutting planes stalled is kept only if no firmer ridge
+    // finishes.
+    let (mut stalled, mut last) = (None, None);
     for ridge in [RIDGE, 1e-9, 1e-6] {
         match constrained_with(set, base, h, g, prior, start, ridge) {
-            Ok(c) => return Ok(c),
+            Ok(c) if c.stalled.is_none() => return Ok(c),
+            Ok(c) => {
+                stalled.get_or_insert(c);
+            }
             Err(e) => last = Some(e),
         }
     }
-    Err(last.unwrap_or_else(|| anyhow::anyhow!("no solve")))
+    stalled.ok_or_else(|| last.unwrap_or_else(|| anyhow::anyhow!("no solve")))
 }
 
 fn constrained_with<const N: usize>(
@@ -295,7 +304,7 @@ fn constrained_with<const N: usize>(
     for a in 0..p {
         pm[(a, a)] += 2.0 * mu;
     }
-    let x0 = DVector::from_fn(p, |a, _| start[a] * s[a]);
+    let x0 = centre(&pm, g, &s, t, mu, prior, &nom, start);
     let px0 = &pm * &x0 * 0.5;
     let q: Vec<f64> = (0..p)
         .map(|a| 2.0 * (px0[a] - g[a] / s[a] / t - mu * nom[a] * s[a]))
@@ -323,19 +332,26 @@ fn constrained_with<const N: usize>(
         }
     }
     let mut rounds = 0;
+    let mut last: Option<Vec<f64>> = None;
+    let mut stalled = None;
     let mut theta = loop {
         rounds += 1;
-        let shifted: Vec<(Vec<f64>, f64)> = rows
-            .iter()
-            .map(|(a, b)| {
-                (
-                    a.clone(),
-                    b - a.iter().zip(x0.iter()).map(|(u, v)| u * v).sum::<f64>(),
-                )
-            })
-            .collect();
-        let y = solve_qp(&p_csc, &q, &shifted, p)?;
+        let y = match (
+            solve_qp(&p_csc, &q, &shifted_rows(&rows, &x0), p),
+            last.take(),
+        ) {
+            (Ok(y), _) => y,
+            // A later round's QP, degenerate with many nearly parallel cuts
+            // of one link, ends the rounds: the round before's fit stands,
+            // reported as such (the caller tries a firmer ridge first).
+            (Err(_), Some(prev)) => {
+                stalled = Some(rounds);
+                break prev;
+            }
+            (Err(e), None) => return Err(e),
+        };
         let theta: Vec<f64> = (0..p).map(|a| (y[a] + x0[a]) / s[a]).collect();
+        last = Some(theta.clone());
         let mut added = 0;
         for m in &maps {
             let tol = 1e-10 * m.jhat.trace();
@@ -380,7 +396,47 @@ fn constrained_with<const N: usize>(
         links_at_bound,
         params_at_bound,
         clip,
+        stalled,
     })
+}
+
+/// The rows `a·x ≤ b` in `y = x − x0`: `a·y ≤ b − a·x0`.
+fn shifted_rows(rows: &[(Vec<f64>, f64)], x0: &DVector<f64>) -> Vec<(Vec<f64>, f64)> {
+    rows.iter()
+        .map(|(a, b)| {
+            (
+                a.clone(),
+                b - a.iter().zip(x0.iter()).map(|(u, v)| u * v).sum::<f64>(),
+            )
+        })
+        .collect()
+}
+
+/// Where the fit is centred, in scaled `x = S θ`: the unconstrained
+/// minimiser of the objective. Without a prior that is the least-squares
+/// `start` (its unexcited directions already completed to the nominal
+/// robot); with one, the solution of `(Hs + μ I) x = gs + μ x_nom`.
+#[allow(clippy::too_many_arguments)]
+fn centre(
+    pm: &DMatrix<f64>,
+    g: &DVector<f64>,
+    s: &[f64],
+    t: f64,
+    mu: f64,
+    prior: f64,
+    nom: &[f64],
+    start: &[f64],
+) -> DVector<f64> {
+    let p = s.len();
+    let ls = DVector::from_fn(p, |a, _| start[a] * s[a]);
+    if prior <= 0.0 {
+        return ls;
+    }
+    let rhs = DVector::from_fn(p, |a, _| g[a] / s[a] / t + mu * nom[a] * s[a]);
+    match (pm * 0.5).cholesky() {
+        Some(c) => c.solve(&rhs),
+        None => ls,
+    }
 }
 
 fn upper_csc(m: &DMatrix<f64>) -> CscMatrix<f64> {
