@@ -37,15 +37,15 @@ esac
 # SECONDS; the background half starts from the parent's count), so a CI
 # log shows where the minutes went.
 SECONDS=${GEARBOT_TEST_ALL_SECONDS:-0}
+elapsed() { printf '%d:%02d' $((SECONDS / 60)) $((SECONDS % 60)); }
+
 # Beside the Cortex-M half, a step does not start once that half has
 # failed: its log is shown and the run ends there.
 step() {
     if [ -n "${mcu_rc:-}" ] && [ -s "$mcu_rc" ] && [ "$(cat "$mcu_rc")" != 0 ]; then
-        show_mcu_log
-        echo "test-all.sh: the Cortex-M half failed (its log is above)" >&2
-        exit 1
+        mcu_half_failed
     fi
-    printf '\n==> [%d:%02d] %s\n' $((SECONDS / 60)) $((SECONDS % 60)) "$*"
+    printf '\n==> [%s] %s\n' "$(elapsed)" "$*"
 }
 
 # Run beside the Cortex-M half, wait until its QEMU images are built (or
@@ -162,6 +162,9 @@ mkdir -p "$log_dir"
 mcu_log=$log_dir/mcu.log
 mcu_rc=$log_dir/mcu.rc
 rm -f "$mcu_rc"
+# Emptied before the half starts, so the header echo below never shows an
+# earlier run's lines.
+: >"$mcu_log"
 step "the Cortex-M half starts beside the host half (its log: $mcu_log, printed when it ends)"
 images_done=$log_dir/mcu.images-done
 rm -f "$images_done"
@@ -172,25 +175,27 @@ trap 'kill -- -"$mcu_pid" 2>/dev/null || true' EXIT
 
 # Its headers, as they come, prefixed, while the host half runs (tail ends
 # when the half does).
-touch "$mcu_log"
 tail -n +1 -F --pid="$mcu_pid" "$mcu_log" 2>/dev/null | grep --line-buffered '^==> ' | sed -u 's/^==> /==> (mcu half) /' &
 tail_pid=$!
 
 show_mcu_log() {
     wait "$tail_pid" 2>/dev/null || true
-    printf '\n==> [%d:%02d] the Cortex-M half, its whole log (%s):\n' $((SECONDS / 60)) $((SECONDS % 60)) "$mcu_log"
+    printf '\n==> [%s] the Cortex-M half, its whole log (%s):\n' "$(elapsed)" "$mcu_log"
     cat "$mcu_log"
+}
+mcu_half_failed() {
+    show_mcu_log
+    echo "test-all.sh: the Cortex-M half failed (its log is above)" >&2
+    exit 1
 }
 
 host_half
 step "the host half passed; waiting for the Cortex-M half"
 wait "$mcu_pid" || true
+# No status file: the half was killed before it could write one.
+[ "$(cat "$mcu_rc" 2>/dev/null || echo 1)" = 0 ] || mcu_half_failed
 show_mcu_log
 trap - EXIT
-if [ "$(cat "$mcu_rc" 2>/dev/null || echo 1)" != 0 ]; then
-    echo "test-all.sh: the Cortex-M half failed (its log is above)" >&2
-    exit 1
-fi
 
 # Last, so that no other step builds while the in-place mutants are in the
 # sources: this commit's slice of the whole mutant set
@@ -206,4 +211,4 @@ if [ "$(git status --porcelain 2>/dev/null || true)" != "$tree_before" ]; then
     exit 1
 fi
 
-printf '\nall checks passed in %d:%02d\n' $((SECONDS / 60)) $((SECONDS % 60))
+printf '\nall checks passed in %s\n' "$(elapsed)"

@@ -118,6 +118,17 @@ fn write_measured(
     repeated
 }
 
+/// The planar arm's nominal spec and a log `name` of `seconds` of its
+/// hidden twin on the shared excitation, measured with speeds.
+fn planar_measured_log(name: &str, seconds: f64, seed: u64) -> (RobotSpec<f64, 2>, PathBuf) {
+    let spec = presets::planar_2r_spec(3).unwrap();
+    let truth = Model::new(&hidden(&spec)).unwrap();
+    let f = common::excitation_2(&spec, 1);
+    let log = dir().join(name);
+    write_measured(&log, &truth, &f, seconds, &measured(true), seed);
+    (spec, log)
+}
+
 fn options() -> IdentifyOptions {
     IdentifyOptions {
         coulomb: CoulombModel::Exact,
@@ -218,11 +229,7 @@ fn several_logs_and_folds_over_segments() {
 /// reported as regularised.
 #[test]
 fn the_prior_weight_pulls_towards_the_nominal_robot_as_much_as_it_says() {
-    let spec = presets::planar_2r_spec(3).unwrap();
-    let truth = Model::new(&hidden(&spec)).unwrap();
-    let f = common::excitation_2(&spec, 1);
-    let log = dir().join("prior.csv");
-    write_measured(&log, &truth, &f, 12.0, &measured(true), 6);
+    let (spec, log) = planar_measured_log("prior.csv", 12.0, 6);
     let inputs = Inputs {
         data: vec![log],
         window: Some((8.0, 10.0)),
@@ -453,11 +460,7 @@ fn outputs_never_replace_an_input() {
 
 #[test]
 fn identified_file_from_a_measured_log_goes_through_codegen() {
-    let spec = presets::planar_2r_spec(3).unwrap();
-    let truth = Model::new(&hidden(&spec)).unwrap();
-    let f = common::excitation_2(&spec, 1);
-    let log = dir().join("codegen_log.csv");
-    write_measured(&log, &truth, &f, 8.0, &measured(true), 9);
+    let (_, log) = planar_measured_log("codegen_log.csv", 8.0, 9);
     let out = dir().join("codegen_identified.toml");
     let rs = dir().join("codegen_identified.rs");
     let (o, r) = (

@@ -177,7 +177,7 @@ fn write_fit<const N: usize>(r: &mut String, set: &ParamSet<N>, est: &Estimate, 
     let how = match f.stalled {
         None => "fitted subject to it (not projected)".to_string(),
         Some(k) => format!(
-            "fitted subject to it up to cutting-plane round {k}, whose QP the solver could not finish (nearly parallel cuts), so the fit is round {}'s, clipped onto the physical set (below)",
+            "fitted subject to it up to cutting-plane round {k}, whose QP the solver could not finish, so the fit is round {}'s, clipped onto the physical set (below)",
             k - 1
         ),
     };

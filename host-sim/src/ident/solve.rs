@@ -304,11 +304,11 @@ fn constrained_with<const N: usize>(
     for a in 0..p {
         pm[(a, a)] += 2.0 * mu;
     }
-    let x0 = centre(&pm, g, &s, t, mu, prior, &nom, start);
+    // The linear part gs + μ x_nom of the objective's gradient, in scaled x.
+    let lin = DVector::from_fn(p, |a, _| g[a] / s[a] / t + mu * nom[a] * s[a]);
+    let x0 = centre(&pm, &lin, &s, prior, start);
     let px0 = &pm * &x0 * 0.5;
-    let q: Vec<f64> = (0..p)
-        .map(|a| 2.0 * (px0[a] - g[a] / s[a] / t - mu * nom[a] * s[a]))
-        .collect();
+    let q: Vec<f64> = (0..p).map(|a| 2.0 * (px0[a] - lin[a])).collect();
     let p_csc = upper_csc(&pm);
     let maps: Vec<LinkMap> = (0..N).map(|i| link_map(set, i)).collect();
     let mut rows: Vec<(Vec<f64>, f64)> = Vec::new();
@@ -341,9 +341,9 @@ fn constrained_with<const N: usize>(
             last.take(),
         ) {
             (Ok(y), _) => y,
-            // A later round's QP, degenerate with many nearly parallel cuts
-            // of one link, ends the rounds: the round before's fit stands,
-            // reported as such (the caller tries a firmer ridge first).
+            // A later round's QP that the solver cannot finish ends the
+            // rounds: the round before's fit stands, reported as such (the
+            // caller tries a firmer ridge first).
             (Err(_), Some(prev)) => {
                 stalled = Some(rounds);
                 break prev;
@@ -415,26 +415,21 @@ fn shifted_rows(rows: &[(Vec<f64>, f64)], x0: &DVector<f64>) -> Vec<(Vec<f64>, f
 /// Where the fit is centred, in scaled `x = S θ`: the unconstrained
 /// minimiser of the objective. Without a prior that is the least-squares
 /// `start` (its unexcited directions already completed to the nominal
-/// robot); with one, the solution of `(Hs + μ I) x = gs + μ x_nom`.
-#[allow(clippy::too_many_arguments)]
+/// robot); with one, the solution of `(Hs + μ I) x = gs + μ x_nom`
+/// (`pm` is `2 (Hs + μ I)`, `lin` the right-hand side).
 fn centre(
     pm: &DMatrix<f64>,
-    g: &DVector<f64>,
+    lin: &DVector<f64>,
     s: &[f64],
-    t: f64,
-    mu: f64,
     prior: f64,
-    nom: &[f64],
     start: &[f64],
 ) -> DVector<f64> {
-    let p = s.len();
-    let ls = DVector::from_fn(p, |a, _| start[a] * s[a]);
+    let ls = DVector::from_fn(s.len(), |a, _| start[a] * s[a]);
     if prior <= 0.0 {
         return ls;
     }
-    let rhs = DVector::from_fn(p, |a, _| g[a] / s[a] / t + mu * nom[a] * s[a]);
     match (pm * 0.5).cholesky() {
-        Some(c) => c.solve(&rhs),
+        Some(c) => c.solve(lin),
         None => ls,
     }
 }
